@@ -1,7 +1,14 @@
 //! Helpers for the end-to-end tests in `tests/`: they run the real binaries that
 //! `cargo test --workspace` builds next to the test executables.
 
-use std::path::PathBuf;
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::{Duration, Instant};
+
+use wheelwear::journal;
+use wheelwear::protocol::SampleRecord;
+use wheelwear::sweep::files;
 
 /// Path of a workspace binary (`wheelwear`, `wheelwear-worker`) built in the same
 /// profile as the running test.
@@ -73,4 +80,57 @@ pub fn run_wheelwear(args: &[&str]) -> (bool, String, String) {
         String::from_utf8_lossy(&out.stdout).into_owned(),
         String::from_utf8_lossy(&out.stderr).into_owned(),
     )
+}
+
+/// Reads a file of a run directory, naming it when it is missing.
+pub fn read(dir: &Path, file: &str) -> String {
+    std::fs::read_to_string(dir.join(file))
+        .unwrap_or_else(|e| panic!("{}: {e}", dir.join(file).display()))
+}
+
+/// The records of a sweep directory's journal (empty while it does not exist).
+pub fn journal_records(dir: &Path) -> Vec<SampleRecord> {
+    journal::read::<SampleRecord>(&dir.join(files::JOURNAL))
+        .map(|c| c.records)
+        .unwrap_or_default()
+}
+
+/// Waits until the journal of `dir` holds at least `n` records (the sweep is mid-way).
+pub fn wait_for_records(dir: &Path, n: usize, timeout: Duration) {
+    let deadline = Instant::now() + timeout;
+    while journal_records(dir).len() < n {
+        assert!(
+            Instant::now() < deadline,
+            "sweep made no progress in {}",
+            dir.display()
+        );
+        std::thread::sleep(Duration::from_millis(10));
+    }
+}
+
+/// Number of journal records per (grid point, seed).
+pub fn multiplicity(records: &[SampleRecord]) -> HashMap<(u32, u64), usize> {
+    let mut m = HashMap::new();
+    for r in records {
+        *m.entry((r.grid_index, r.seed)).or_insert(0) += 1;
+    }
+    m
+}
+
+/// Child processes of `pid` (the worker processes a coordinator spawned).
+pub fn children_of(pid: u32) -> Vec<u32> {
+    std::fs::read_to_string(format!("/proc/{pid}/task/{pid}/children"))
+        .unwrap_or_default()
+        .split_whitespace()
+        .filter_map(|p| p.parse().ok())
+        .collect()
+}
+
+/// Sends SIGKILL to `pid`.
+pub fn sigkill(pid: u32) {
+    let ok = Command::new("kill")
+        .args(["-KILL", &pid.to_string()])
+        .status()
+        .is_ok_and(|s| s.success());
+    assert!(ok, "kill -KILL {pid}");
 }

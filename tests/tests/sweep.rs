@@ -2,7 +2,6 @@
 //! binaries, real worker processes and real iceoryx2 services, on the tiny scenario of
 //! `tests/scenarios/tiny.toml` (why it is small: see the file).
 
-use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
@@ -11,7 +10,9 @@ use wheelwear::journal;
 use wheelwear::protocol::SampleRecord;
 use wheelwear::sweep::output::{self, OutputSettings};
 use wheelwear::sweep::{RealizerConfig, SweepSpec, files, run_in_process};
-use wheelwear_e2e::{bin_path, run_wheelwear, scratch_dir};
+use wheelwear_e2e::{
+    bin_path, children_of, journal_records, multiplicity, read, run_wheelwear, scratch_dir, sigkill,
+};
 
 fn tiny() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/tiny.toml")
@@ -50,23 +51,8 @@ fn start_sweep(scenario: &Path, out: &Path, workers: usize) -> Child {
         .expect("spawn wheelwear sweep")
 }
 
-fn journal_records(dir: &Path) -> Vec<SampleRecord> {
-    journal::read::<SampleRecord>(&dir.join(files::JOURNAL))
-        .map(|c| c.records)
-        .unwrap_or_default()
-}
-
-/// Waits until the journal holds at least `n` records (the sweep is mid-way).
 fn wait_for_records(dir: &Path, n: usize) {
-    let deadline = Instant::now() + Duration::from_secs(60);
-    while journal_records(dir).len() < n {
-        assert!(
-            Instant::now() < deadline,
-            "sweep made no progress in {}",
-            dir.display()
-        );
-        std::thread::sleep(Duration::from_millis(10));
-    }
+    wheelwear_e2e::wait_for_records(dir, n, Duration::from_secs(60));
 }
 
 fn wait_ok(child: Child) -> String {
@@ -74,37 +60,6 @@ fn wait_ok(child: Child) -> String {
     let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
     assert!(out.status.success(), "sweep failed: {stderr}");
     String::from_utf8_lossy(&out.stdout).into_owned() + &stderr
-}
-
-fn children_of(pid: u32) -> Vec<u32> {
-    std::fs::read_to_string(format!("/proc/{pid}/task/{pid}/children"))
-        .unwrap_or_default()
-        .split_whitespace()
-        .filter_map(|p| p.parse().ok())
-        .collect()
-}
-
-fn sigkill(pid: u32) {
-    let ok = Command::new("kill")
-        .args(["-KILL", &pid.to_string()])
-        .status()
-        .unwrap()
-        .success();
-    assert!(ok, "kill -KILL {pid}");
-}
-
-/// Number of records per (grid point, seed) in the journal.
-fn multiplicity(records: &[SampleRecord]) -> HashMap<(u32, u64), usize> {
-    let mut m = HashMap::new();
-    for r in records {
-        *m.entry((r.grid_index, r.seed)).or_insert(0) += 1;
-    }
-    m
-}
-
-fn read(dir: &Path, file: &str) -> String {
-    std::fs::read_to_string(dir.join(file))
-        .unwrap_or_else(|e| panic!("{}: {e}", dir.join(file).display()))
 }
 
 #[test]

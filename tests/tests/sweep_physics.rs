@@ -4,20 +4,19 @@
 //! Its fields must equal the same jobs run in-process, bit for bit.
 
 use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
 
 use wheelwear::scenario::Scenario;
 use wheelwear::sweep::output::{self, OutputSettings};
 use wheelwear::sweep::physics::PhysicsRealizer;
 use wheelwear::sweep::{files, plan_from_scenario, run_in_process};
-use wheelwear_e2e::{run_wheelwear, scratch_dir};
+use wheelwear_e2e::{
+    bin_path, children_of, journal_records, multiplicity, read, run_wheelwear, scratch_dir, sigkill,
+};
 
 fn tiny_physics() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/tiny_physics.toml")
-}
-
-fn read(dir: &Path, file: &str) -> String {
-    std::fs::read_to_string(dir.join(file))
-        .unwrap_or_else(|e| panic!("{}: {e}", dir.join(file).display()))
 }
 
 #[test]
@@ -74,4 +73,90 @@ fn physics_sweep_over_worker_processes_equals_in_process_realizations() {
         assert!(s.mu_km > 0.0 && s.mu_km < 60_000.0, "μ = {} km", s.mu_km);
         assert!(s.governing.is_some());
     }
+}
+
+/// A worker killed while it runs a real wear-to-exhaustion realization loses only that
+/// job: the coordinator re-issues it to the replacement worker it spawns, and the fields
+/// come out exactly as those of an undisturbed sweep (the same scenario run in-process
+/// by the test above; here compared with a second, undisturbed sweep directory).
+#[test]
+fn worker_sigkilled_mid_realization_loses_only_its_job() {
+    let dir = scratch_dir("sweep-physics-kill-worker");
+    let path = tiny_physics();
+    let p = path.to_str().unwrap();
+    let out = dir.join("killed");
+    let child = Command::new(bin_path("wheelwear"))
+        .args(["sweep", p, "--out", out.to_str().unwrap(), "--workers", "2"])
+        .arg("--quiet")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("spawn wheelwear sweep");
+    // Both workers exist once the coordinator has spawned them; a realization of the
+    // tiny scenario runs for about a second, so 300 ms after both appear each is inside
+    // its first job and no sample is journaled yet.
+    let deadline = Instant::now() + Duration::from_secs(60);
+    let workers = loop {
+        let w = children_of(child.id());
+        if w.len() >= 2 {
+            break w;
+        }
+        assert!(Instant::now() < deadline, "the sweep spawned no workers");
+        std::thread::sleep(Duration::from_millis(10));
+    };
+    std::thread::sleep(Duration::from_millis(300));
+    let journaled_before_kill = journal_records(&out).len();
+    sigkill(workers[0]);
+    let done = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&done.stderr);
+    assert!(done.status.success(), "{stderr}");
+
+    let records = journal_records(&out);
+    let m = multiplicity(&records);
+    assert_eq!(
+        m.len(),
+        4,
+        "every job of the 2×1 grid × 2 seeds has a sample"
+    );
+    assert!(m.values().all(|&n| n == 1), "a sample was doubled: {m:?}");
+    assert!(
+        records.iter().all(|r| r.outcome.is_ok()),
+        "a killed worker's job is re-issued, not failed"
+    );
+    let log = read(&out, files::LOG);
+    assert!(log.contains("worker lost"), "{log}");
+    // The killed worker held leased jobs (its running one and its prefetched one):
+    // they were handed out again, which is what the sample count above proves safe.
+    let requeued: usize = log
+        .lines()
+        .filter(|l| l.contains("worker lost"))
+        .filter_map(|l| l.split("requeued=").nth(1))
+        .filter_map(|v| v.split_whitespace().next()?.parse().ok())
+        .max()
+        .unwrap_or(0);
+    assert!(requeued >= 1, "the worker died holding no job: {log}");
+    assert!(
+        journaled_before_kill < 4,
+        "the kill came after the sweep's end"
+    );
+
+    let calm = dir.join("calm");
+    let (ok, _, stderr) = run_wheelwear(&[
+        "sweep",
+        p,
+        "--out",
+        calm.to_str().unwrap(),
+        "--workers",
+        "2",
+        "--quiet",
+    ]);
+    assert!(ok, "{stderr}");
+    assert_eq!(
+        read(&out, files::FIELDS_CSV),
+        read(&calm, files::FIELDS_CSV)
+    );
+    assert_eq!(
+        read(&out, files::PROFILES_CSV),
+        read(&calm, files::PROFILES_CSV)
+    );
 }
