@@ -35,6 +35,10 @@ fn s(p: &Path) -> &str {
 }
 
 fn start_sweep(scenario: &Path, out: &Path, workers: usize) -> Child {
+    start_sweep_with(scenario, out, workers, &[])
+}
+
+fn start_sweep_with(scenario: &Path, out: &Path, workers: usize, extra: &[&str]) -> Child {
     Command::new(bin_path("wheelwear"))
         .args([
             "sweep",
@@ -45,6 +49,7 @@ fn start_sweep(scenario: &Path, out: &Path, workers: usize) -> Child {
             "--workers",
             &workers.to_string(),
         ])
+        .args(extra)
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
@@ -124,6 +129,37 @@ fn sigkilled_worker_loses_only_its_job_and_no_sample_is_doubled() {
     assert!(sweep_log.contains("starting a replacement"), "{sweep_log}");
 }
 
+/// A worker that hangs (SIGSTOP: its process and iceoryx2 node stay alive, it just
+/// never answers) keeps its job only until the lease times out; then the job goes to
+/// another worker and the sweep completes with every sample once.
+#[test]
+fn hung_worker_job_is_reissued_after_the_lease_timeout() {
+    let dir = scratch_dir("sweep-hung-worker");
+    let scenario = tiny_with_spin(&dir, 100_000);
+    let out = dir.join("run");
+    // 0.02 min = 1.2 s, far above the 0.1 s jobs, far below the test's patience.
+    let child = start_sweep_with(&scenario, &out, 2, &["--lease-timeout-min", "0.02"]);
+    wait_for_records(&out, 2);
+    let workers = children_of(child.id());
+    assert!(!workers.is_empty(), "no worker processes found");
+    let stopped = workers[0];
+    let ok = Command::new("kill")
+        .args(["-STOP", &stopped.to_string()])
+        .status()
+        .is_ok_and(|s| s.success());
+    assert!(ok, "kill -STOP {stopped}");
+    let log = wait_ok(child);
+    // The coordinator kills the workers it spawned when it ends; make sure of it.
+    let _ = Command::new("kill")
+        .args(["-KILL", &stopped.to_string()])
+        .status();
+    let m = multiplicity(&journal_records(&out));
+    assert_eq!(m.len(), 36, "every job has a sample: {log}");
+    assert!(m.values().all(|&n| n == 1), "a sample was doubled: {m:?}");
+    let sweep_log = read(&out, files::LOG);
+    assert!(sweep_log.contains("lease expired"), "{sweep_log}");
+}
+
 #[test]
 fn sigkilled_coordinator_resumes_to_byte_identical_fields() {
     let dir = scratch_dir("sweep-kill-coordinator");
@@ -172,6 +208,19 @@ fn sigkilled_coordinator_resumes_to_byte_identical_fields() {
     // The lock of the dead coordinator is stale: status says it is not running.
     let (_, status, _) = run_wheelwear(&["status", s(&out)]);
     assert!(status.contains("not running"), "{status}");
+    // What is left is estimated from the journaled compute times, coordinator or not.
+    let (_, status, _) = run_wheelwear(&["status", s(&out), "--json"]);
+    let st: serde_json::Value = serde_json::from_str(&status).unwrap();
+    let (mean, left) = (
+        st["mean_compute_s"].as_f64().unwrap_or(0.0),
+        st["remaining_core_s"].as_f64().unwrap_or(0.0),
+    );
+    let pending = st["pending"].as_f64().unwrap_or(0.0);
+    assert!(mean > 0.0 && pending > 0.0, "{status}");
+    assert!(
+        (left - mean * pending).abs() < 1e-9 * left.max(1.0),
+        "{status}"
+    );
 
     let (ok, stdout, stderr) = run_wheelwear(&["resume", s(&out), "--workers", "2"]);
     assert!(ok, "{stderr}");

@@ -64,6 +64,7 @@ pub fn run(cmd: BenchCommand) -> anyhow::Result<()> {
         workers: Some(a.workers),
         worker_bin: a.worker_bin.clone(),
         quiet: true,
+        lease_timeout_min: 360.0,
     };
 
     let plan = spec(a.jobs, a.spin_us).plan();

@@ -72,6 +72,19 @@ pub struct RunArgs {
     /// No progress bar and no summary on the terminal.
     #[arg(long)]
     pub quiet: bool,
+    /// A job leased this long without an answer is handed to another worker, minutes
+    /// (default 360: far above any realization; it only catches a worker that hangs
+    /// while iceoryx2 still sees it alive — a dead one is noticed within a second).
+    #[arg(long, default_value_t = 360.0, value_parser = parse_minutes)]
+    pub lease_timeout_min: f64,
+}
+
+fn parse_minutes(s: &str) -> Result<f64, String> {
+    s.trim()
+        .parse::<f64>()
+        .ok()
+        .filter(|m| m.is_finite() && *m > 0.0 && *m < 1.0e6)
+        .ok_or_else(|| format!("`{s}` is not a positive number of minutes"))
 }
 
 fn parse_grid(s: &str) -> Result<(usize, usize), String> {
@@ -257,6 +270,7 @@ pub fn run_plan(dir: &Path, plan: &SweepPlan, run: &RunArgs) -> anyhow::Result<R
         workers,
         worker_bin,
         quiet: run.quiet,
+        lease_timeout: Duration::from_secs_f64(run.lease_timeout_min * 60.0),
     };
     let (report, records) = rt.block_on(orchestrate(opts, recovered.records))?;
     output::write_all(dir, plan, &records, &OutputSettings::default())?;
@@ -269,6 +283,7 @@ struct Orchestration {
     workers: usize,
     worker_bin: PathBuf,
     quiet: bool,
+    lease_timeout: Duration,
 }
 
 #[derive(serde::Serialize)]
@@ -343,7 +358,13 @@ async fn orchestrate(
         "sweep starts in {}",
         o.dir.display()
     );
-    let sched = Scheduler::new(pending, already, ScheduleSettings::default());
+    let sched = Scheduler::new(
+        pending,
+        already,
+        ScheduleSettings {
+            lease_timeout: o.lease_timeout,
+        },
+    );
     let (cmd_tx, cmd_rx) = std::sync::mpsc::channel();
     let (ev_tx, mut ev_rx) = tokio::sync::mpsc::unbounded_channel();
     let key = protocol::sweep_key(&o.dir);

@@ -41,6 +41,13 @@ struct Status {
     coordinator_pid: Option<u32>,
     workers_alive: Option<usize>,
     rate_jobs_per_s: Option<f64>,
+    /// Mean worker compute time of the journaled realizations, s (None before the
+    /// first): with `pending` it tells what is left whether or not a coordinator runs.
+    mean_compute_s: Option<f64>,
+    /// Records in the journal (every attempt, failed ones included).
+    journaled_records: usize,
+    /// pending × mean_compute_s, core-seconds.
+    remaining_core_s: Option<f64>,
     grid: Vec<PointStatus>,
 }
 
@@ -60,6 +67,8 @@ pub fn run_status(args: StatusArgs) -> anyhow::Result<()> {
         .values()
         .filter(|r| r.outcome.is_err() && is_final(r))
         .count();
+    let mean_compute_s = (!records.is_empty())
+        .then(|| records.iter().map(|r| r.compute_s).sum::<f64>() / records.len() as f64);
     let coordinator_pid = lock::holder(&dir.join(files::LOCK));
     let progress: Option<serde_json::Value> = coordinator_pid
         .and_then(|_| std::fs::read_to_string(dir.join(files::PROGRESS)).ok())
@@ -79,6 +88,9 @@ pub fn run_status(args: StatusArgs) -> anyhow::Result<()> {
         rate_jobs_per_s: progress
             .as_ref()
             .and_then(|p| p["rate_jobs_per_s"].as_f64()),
+        mean_compute_s,
+        journaled_records: records.len(),
+        remaining_core_s: mean_compute_s.map(|c| c * pending.len() as f64),
         grid: fields
             .iter()
             .map(|f| PointStatus {
@@ -115,6 +127,13 @@ pub fn run_status(args: StatusArgs) -> anyhow::Result<()> {
             )
         }
         None => println!("coordinator: not running; sweep complete"),
+    }
+    if let (Some(c), Some(left)) = (status.mean_compute_s, status.remaining_core_s) {
+        println!(
+            "compute: {c:.2} s per realization (mean of {} journaled); pending work ≈ {:.1} core-min",
+            status.journaled_records,
+            left / 60.0
+        );
     }
     if status.torn_journal_bytes > 0 {
         println!(
