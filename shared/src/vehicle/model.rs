@@ -893,20 +893,15 @@ impl<'a> VehicleModel<'a> {
         self.evaluate(st, s_m, out);
         let v_old = st.v;
         for (b, &o) in BLOCK_START.iter().enumerate() {
-            let mut m = [0.0; BLOCK * BLOCK];
-            let mut rhs = [0.0; BLOCK];
-            for i in 0..BLOCK {
-                let mut kv = 0.0;
-                for j in 0..BLOCK {
-                    let kij = self.k_blk[b][i * BLOCK + j];
-                    m[i * BLOCK + j] = dt * self.c_blk[b][i * BLOCK + j] + dt * dt * kij;
-                    kv += kij * st.v[o + j];
-                }
-                m[i * BLOCK + i] += self.mass[o + i];
-                rhs[i] = dt * (self.force[o + i] - dt * kv);
-            }
-            solve_in_place(&mut m, &mut rhs);
-            for (i, dv) in rhs.iter().enumerate() {
+            let dv = solve_block(
+                &self.k_blk[b],
+                &self.c_blk[b],
+                block_of(&self.mass, o),
+                block_of(&self.force, o),
+                block_of(&st.v, o),
+                dt,
+            );
+            for (i, dv) in dv.iter().enumerate() {
                 st.v[o + i] += dv;
                 st.q[o + i] += dt * st.v[o + i];
             }
@@ -995,8 +990,134 @@ fn is_spin_dof(i: usize) -> bool {
     SPIN_DOFS.contains(&i)
 }
 
-/// Gaussian elimination with partial pivoting on a dense BLOCK×BLOCK system; the
-/// matrix M + dt·C + dt²·K is diagonally dominated by the masses, so pivots stay large.
+/// The BLOCK entries of a bogie block starting at global DOF `o`.
+#[inline]
+fn block_of(x: &[f64; N_DOF], o: usize) -> &[f64; BLOCK] {
+    x[o..o + BLOCK]
+        .try_into()
+        .unwrap_or_else(|_| unreachable!("bogie blocks lie inside the state"))
+}
+
+/// Local indices (within a bogie block) of wheelset group g: the wheelset's lateral, yaw
+/// and spin DOFs, then its left and right rail masses. The frame is local 0 and 1.
+const GROUP: [[usize; 5]; 2] = [[2, 3, 4, 8, 9], [5, 6, 7, 10, 11]];
+
+/// Solves one bogie block's linearly implicit Euler step
+/// (M + dt·C + dt²·K)·Δv = dt·(F − dt·K·v) for Δv.
+///
+/// The block is an arrowhead: the two wheelset groups (wheelset + its two rail masses,
+/// 5 DOF each) couple to the frame (2 DOF) through the primary suspension but never to
+/// each other (`bogie_block_couples_its_wheelset_groups_only_through_the_frame` checks
+/// this). Eliminating each group onto the frame (Schur complement) costs two 5×5
+/// factorisations and a 2×2 solve instead of a dense 12×12 elimination, with the same
+/// result to rounding.
+fn solve_block(
+    k: &[f64; BLOCK * BLOCK],
+    c: &[f64; BLOCK * BLOCK],
+    mass: &[f64; BLOCK],
+    force: &[f64; BLOCK],
+    v: &[f64; BLOCK],
+    dt: f64,
+) -> [f64; BLOCK] {
+    let dt2 = dt * dt;
+    let a = |i: usize, j: usize| {
+        let x = dt * c[i * BLOCK + j] + dt2 * k[i * BLOCK + j];
+        if i == j { x + mass[i] } else { x }
+    };
+    let mut rhs = [0.0; BLOCK];
+    for (i, r) in rhs.iter_mut().enumerate() {
+        let row = &k[i * BLOCK..(i + 1) * BLOCK];
+        let kv: f64 = row.iter().zip(v).map(|(kij, vj)| kij * vj).sum();
+        *r = dt * (force[i] - dt * kv);
+    }
+    // Schur complement on the frame: S = A_ff − Σ_g A_fg·A_gg⁻¹·A_gf.
+    let mut s = [[a(0, 0), a(0, 1)], [a(1, 0), a(1, 1)]];
+    let mut rf = [rhs[0], rhs[1]];
+    // Per group: columns A_gg⁻¹·[A_gf(:,0), A_gf(:,1), b_g].
+    let mut sol = [[[0.0; 3]; 5]; 2];
+    for (g, idx) in GROUP.iter().enumerate() {
+        let mut m = [[0.0; 5]; 5];
+        let x = &mut sol[g];
+        for r in 0..5 {
+            for cc in 0..5 {
+                m[r][cc] = a(idx[r], idx[cc]);
+            }
+            x[r] = [a(idx[r], 0), a(idx[r], 1), rhs[idx[r]]];
+        }
+        lu_solve_5x3(&mut m, x);
+        for fi in 0..2 {
+            for r in 0..5 {
+                let afg = a(fi, idx[r]);
+                s[fi][0] -= afg * x[r][0];
+                s[fi][1] -= afg * x[r][1];
+                rf[fi] -= afg * x[r][2];
+            }
+        }
+    }
+    let det = s[0][0] * s[1][1] - s[0][1] * s[1][0];
+    let xf = [
+        (rf[0] * s[1][1] - s[0][1] * rf[1]) / det,
+        (s[0][0] * rf[1] - s[1][0] * rf[0]) / det,
+    ];
+    let mut out = [0.0; BLOCK];
+    out[0] = xf[0];
+    out[1] = xf[1];
+    for (g, idx) in GROUP.iter().enumerate() {
+        for r in 0..5 {
+            let x = &sol[g][r];
+            out[idx[r]] = x[2] - x[0] * xf[0] - x[1] * xf[1];
+        }
+    }
+    out
+}
+
+/// Gaussian elimination with partial pivoting of a 5×5 system for three right-hand
+/// sides at once; `x` holds the right-hand sides on entry and the solutions on exit.
+#[inline]
+fn lu_solve_5x3(m: &mut [[f64; 5]; 5], x: &mut [[f64; 3]; 5]) {
+    for col in 0..5 {
+        let mut piv = col;
+        let mut best = m[col][col].abs();
+        for r in col + 1..5 {
+            let v = m[r][col].abs();
+            if v > best {
+                best = v;
+                piv = r;
+            }
+        }
+        if piv != col {
+            m.swap(col, piv);
+            x.swap(col, piv);
+        }
+        let d = 1.0 / m[col][col];
+        for r in col + 1..5 {
+            let f = m[r][col] * d;
+            if f == 0.0 {
+                continue;
+            }
+            for j in col + 1..5 {
+                m[r][j] -= f * m[col][j];
+            }
+            for j in 0..3 {
+                x[r][j] -= f * x[col][j];
+            }
+        }
+    }
+    for col in (0..5).rev() {
+        let mut s = x[col];
+        for j in col + 1..5 {
+            for (sk, xk) in s.iter_mut().zip(x[j]) {
+                *sk -= m[col][j] * xk;
+            }
+        }
+        let d = 1.0 / m[col][col];
+        x[col] = [s[0] * d, s[1] * d, s[2] * d];
+    }
+}
+
+/// Gaussian elimination with partial pivoting on a dense BLOCK×BLOCK system: the
+/// reference the structured [`solve_block`] is tested against.
+#[cfg(test)]
 fn solve_in_place(m: &mut [f64; BLOCK * BLOCK], b: &mut [f64; BLOCK]) {
     for col in 0..BLOCK {
         let mut piv = col;
@@ -1134,6 +1255,101 @@ mod tests {
         assert_eq!(sorted, LATERAL_BODY_DOFS.to_vec());
         let spin: Vec<usize> = (0..4).map(|w| wheelset_dof(w) + 2).collect();
         assert_eq!(spin, SPIN_DOFS.to_vec());
+    }
+
+    /// A flanging state on an irregular tight curve: every kind of coupling active.
+    fn flanging_model_state<'a>(
+        table: &'a WheelsetContactTable,
+        irr: &'a Irregularity,
+        section: &'a Section,
+    ) -> (VehicleModel<'a>, VehicleState) {
+        let mut m = model_on(table, irr, section);
+        let mut st = m.geometric_state();
+        let mut out = StepContacts::default();
+        let mut s = 0.0;
+        for _ in 0..3000 {
+            m.step(&mut st, s, &mut out);
+            s += m.speed_m_per_s() * m.time_step_s();
+        }
+        assert!(
+            out.flange.iter().any(|f| f.active),
+            "the test state must have flange contact"
+        );
+        (m, st)
+    }
+
+    fn tight_curve() -> Section {
+        Section {
+            length_m: 500.0,
+            radius_m: Some(250.0),
+            direction: CurveDirection::Right,
+            cant_mm: 0.0,
+            speed_kmh: 70.0,
+        }
+    }
+
+    #[test]
+    fn bogie_block_couples_its_wheelset_groups_only_through_the_frame() {
+        let table = fixtures::coned_table(0.05);
+        let irr = Irregularity::generate(3, 600.0, &Default::default()).unwrap();
+        let section = tight_curve();
+        let (mut m, st) = flanging_model_state(&table, &irr, &section);
+        let mut out = StepContacts::default();
+        m.evaluate(&st, 70.0, &mut out);
+        for b in 0..2 {
+            for &i in &GROUP[0] {
+                for &j in &GROUP[1] {
+                    for mat in [&m.k_blk[b], &m.c_blk[b]] {
+                        assert_eq!(mat[i * BLOCK + j], 0.0, "block {b} ({i}, {j})");
+                        assert_eq!(mat[j * BLOCK + i], 0.0, "block {b} ({j}, {i})");
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn structured_block_solve_equals_dense_elimination() {
+        let table = fixtures::coned_table(0.05);
+        let irr = Irregularity::generate(3, 600.0, &Default::default()).unwrap();
+        let section = tight_curve();
+        let (mut m, st) = flanging_model_state(&table, &irr, &section);
+        let mut out = StepContacts::default();
+        m.evaluate(&st, 70.0, &mut out);
+        let dt = m.time_step_s();
+        for (b, &o) in BLOCK_START.iter().enumerate() {
+            let fast = solve_block(
+                &m.k_blk[b],
+                &m.c_blk[b],
+                block_of(&m.mass, o),
+                block_of(&m.force, o),
+                block_of(&st.v, o),
+                dt,
+            );
+            let mut dense = [0.0; BLOCK * BLOCK];
+            let mut rhs = [0.0; BLOCK];
+            for i in 0..BLOCK {
+                let mut kv = 0.0;
+                for j in 0..BLOCK {
+                    let kij = m.k_blk[b][i * BLOCK + j];
+                    dense[i * BLOCK + j] = dt * m.c_blk[b][i * BLOCK + j] + dt * dt * kij;
+                    kv += kij * st.v[o + j];
+                }
+                dense[i * BLOCK + i] += m.mass[o + i];
+                rhs[i] = dt * (m.force[o + i] - dt * kv);
+            }
+            solve_in_place(&mut dense, &mut rhs);
+            let scale = rhs.iter().fold(0.0f64, |acc, x| acc.max(x.abs()));
+            assert!(scale > 0.0);
+            for i in 0..BLOCK {
+                assert!(
+                    (fast[i] - rhs[i]).abs() <= 1e-10 * scale,
+                    "block {b} dof {i}: {} vs {}",
+                    fast[i],
+                    rhs[i]
+                );
+            }
+        }
     }
 
     #[test]
