@@ -125,7 +125,9 @@ pub fn creep_forces_with(input: &CreepInput, law: SaturationLaw) -> CreepForces 
         };
     }
     let (fx, fy, mz) = linear_creep_forces(input);
-    let resultant = fx.hypot(fy);
+    // |F| ≤ ~1e6 N: the squares cannot overflow, so the plain root replaces `hypot`
+    // (several times cheaper; called at every wheel and step).
+    let resultant = (fx * fx + fy * fy).sqrt();
     let eps = law.factor(resultant / bound);
     CreepForces {
         fx_n: eps * fx,

@@ -237,6 +237,9 @@ pub struct VehicleModel<'a> {
     lateral_accel_m_per_s2: f64,
     torque_nm: [f64; 4],
     veh: VehicleParams,
+    /// Interval slopes of the distinct tables, and which one each wheelset uses.
+    slopes: Vec<SlopeTable>,
+    slope_of: [usize; 4],
     // Scratch of one step.
     force: [f64; N_DOF],
     k_blk: [[f64; BLOCK * BLOCK]; 2],
@@ -256,33 +259,80 @@ struct TableSlopes {
     gap: [f64; 2],
 }
 
-fn table_slopes(t: &WheelsetContactTable, shift_mm: f64) -> TableSlopes {
-    let s = t.states();
-    let u = ((shift_mm - t.first_shift_mm()) / t.step_mm()).max(0.0);
-    let k = (u as usize).min(s.len() - 2);
-    let (a, b) = (&s[k], &s[k + 1]);
-    let h = t.step_mm();
-    let d = |x: f64, y: f64| (y - x) / h;
-    TableSlopes {
-        radius: [
-            d(a.left.rolling_radius_mm, b.left.rolling_radius_mm),
-            d(a.right.rolling_radius_mm, b.right.rolling_radius_mm),
-        ],
-        tan_angle_per_mm: [
-            d(
-                a.left.contact_angle_rad.tan(),
-                b.left.contact_angle_rad.tan(),
-            ),
-            d(
-                a.right.contact_angle_rad.tan(),
-                b.right.contact_angle_rad.tan(),
-            ),
-        ],
-        gap: [
-            d(a.left_flange.gap_mm, b.left_flange.gap_mm),
-            d(a.right_flange.gap_mm, b.right_flange.gap_mm),
-        ],
+/// Slopes of every interval of a contact table (interval k between samples k and k+1),
+/// computed once per section run: the integrator reads one entry per wheelset and step
+/// instead of evaluating four tangents.
+struct SlopeTable {
+    first_shift_mm: f64,
+    step_mm: f64,
+    slopes: Vec<TableSlopes>,
+}
+
+impl SlopeTable {
+    fn of(t: &WheelsetContactTable) -> Self {
+        let h = t.step_mm();
+        let d = |x: f64, y: f64| (y - x) / h;
+        let slopes = t
+            .states()
+            .windows(2)
+            .map(|w| {
+                let (a, b) = (&w[0], &w[1]);
+                TableSlopes {
+                    radius: [
+                        d(a.left.rolling_radius_mm, b.left.rolling_radius_mm),
+                        d(a.right.rolling_radius_mm, b.right.rolling_radius_mm),
+                    ],
+                    tan_angle_per_mm: [
+                        d(
+                            a.left.contact_angle_rad.tan(),
+                            b.left.contact_angle_rad.tan(),
+                        ),
+                        d(
+                            a.right.contact_angle_rad.tan(),
+                            b.right.contact_angle_rad.tan(),
+                        ),
+                    ],
+                    gap: [
+                        d(a.left_flange.gap_mm, b.left_flange.gap_mm),
+                        d(a.right_flange.gap_mm, b.right_flange.gap_mm),
+                    ],
+                }
+            })
+            .collect();
+        Self {
+            first_shift_mm: t.first_shift_mm(),
+            step_mm: h,
+            slopes,
+        }
     }
+
+    /// The slopes of the interval holding `shift_mm` (end intervals beyond the table).
+    #[inline]
+    fn at(&self, shift_mm: f64) -> TableSlopes {
+        let u = ((shift_mm - self.first_shift_mm) / self.step_mm).max(0.0);
+        let k = (u as usize).min(self.slopes.len() - 1);
+        self.slopes[k]
+    }
+}
+
+/// Cube root of a positive finite `x` (NaN, zero, negative and infinite inputs go to
+/// `f64::cbrt`): an exponent-bit first guess within 3.5 %, two Halley iterations (error
+/// cubed each) and a Newton correction give the root within a few ulp at a fraction of
+/// the library's cost — the contact patch scales with N^(1/3) at every wheel and step.
+#[inline]
+fn fast_cbrt(x: f64) -> f64 {
+    if !(x.is_normal() && x > 0.0) || x.is_infinite() {
+        return x.cbrt();
+    }
+    // Dividing the biased exponent (with the mantissa as its fraction) by three.
+    const BIAS_THIRD: u64 = 0x2A9F_7893_782D_A1CE;
+    let mut y = f64::from_bits(x.to_bits() / 3 + BIAS_THIRD);
+    for _ in 0..2 {
+        let y3 = y * y * y;
+        y *= (y3 + 2.0 * x) / (2.0 * y3 + x);
+    }
+    // A last Newton correction, small against y, removes the rounding of the ratios.
+    y + (x / (y * y) - y) / 3.0
 }
 
 #[inline]
@@ -384,7 +434,20 @@ impl<'a> VehicleModel<'a> {
         } else {
             (q0, q0)
         };
+        let mut slopes: Vec<SlopeTable> = Vec::new();
+        let mut slope_of = [0; 4];
+        for (w, t) in tables.iter().enumerate() {
+            slope_of[w] = match tables[..w].iter().position(|u| std::ptr::eq(*u, *t)) {
+                Some(k) => slope_of[k],
+                None => {
+                    slopes.push(SlopeTable::of(t));
+                    slopes.len() - 1
+                }
+            };
+        }
         let mut model = Self {
+            slopes,
+            slope_of,
             tables,
             irregularity,
             track: *track,
@@ -630,7 +693,7 @@ impl<'a> VehicleModel<'a> {
         let shift_mm = shift_m * 1e3;
         let table = self.tables[w];
         let cs: WheelsetContactState = table.lookup(shift_mm);
-        let slopes = table_slopes(table, shift_mm);
+        let slopes = self.slopes[self.slope_of[w]].at(shift_mm);
         out.shift_m[w] = shift_m;
         out.yaw_rad[w] = st.q[ipsi];
         let psi = st.q[ipsi];
@@ -722,7 +785,7 @@ impl<'a> VehicleModel<'a> {
                     // The nominal-spin share Ω0·(contact torque) is booked after the
                     // implicit solve, from the torque the step really applied.
                     self.power.drawbar_j += carrier;
-                    let cbrt = normal.cbrt();
+                    let cbrt = fast_cbrt(normal);
                     fo = FlangeOutput {
                         active: true,
                         contact: fl.contact,
@@ -745,7 +808,7 @@ impl<'a> VehicleModel<'a> {
             let delta = tc.contact_angle_rad;
             let (sd, cd) = delta.sin_cos();
             let normal = q_tread / cd;
-            let cbrt = normal.cbrt();
+            let cbrt = fast_cbrt(normal);
             let a_m = tc.a_mm_per_cbrt_n * cbrt * 1e-3;
             let b_m = tc.b_mm_per_cbrt_n * cbrt * 1e-3;
             let r = tc.rolling_radius_mm * 1e-3;
@@ -1242,6 +1305,22 @@ mod tests {
             &DynamicsSettings::default(),
         )
         .unwrap()
+    }
+
+    #[test]
+    fn fast_cube_root_matches_the_library_root_to_a_few_ulp() {
+        let mut x = 1e-9;
+        while x < 1e9 {
+            for f in [1.0, 1.37, 2.0, 2.9, 5.3, 7.77] {
+                let v = x * f;
+                let (a, b) = (fast_cbrt(v), v.cbrt());
+                assert!((a - b).abs() <= 4.0 * f64::EPSILON * b, "{v}: {a} vs {b}");
+            }
+            x *= 10.0;
+        }
+        assert_eq!(fast_cbrt(0.0), 0.0);
+        assert!(fast_cbrt(f64::NAN).is_nan());
+        assert_eq!(fast_cbrt(-8.0), -2.0);
     }
 
     #[test]
