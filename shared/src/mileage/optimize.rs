@@ -37,13 +37,41 @@ impl Rectangle {
         ]
     }
 
-    fn lo(&self) -> [f64; 2] {
+    /// Lower corner (s_x, s_y), MN/m.
+    pub fn lo(&self) -> [f64; 2] {
         [self.sx_min_mn_per_m, self.sy_min_mn_per_m]
     }
 
-    fn hi(&self) -> [f64; 2] {
+    /// Upper corner (s_x, s_y), MN/m.
+    pub fn hi(&self) -> [f64; 2] {
         [self.sx_max_mn_per_m, self.sy_max_mn_per_m]
     }
+}
+
+/// The central-difference stencil of grad M at `s` with half-width `h`, per axis k:
+/// (s + h e_k, s − h e_k, their distance), both clipped to E, so the difference is
+/// one-sided at an edge of E and the width 0 when E is flat along k.
+pub fn difference_stencil(
+    domain: &Rectangle,
+    s: [f64; 2],
+    h: f64,
+) -> [([f64; 2], [f64; 2], f64); 2] {
+    let (lo, hi) = (domain.lo(), domain.hi());
+    std::array::from_fn(|k| {
+        let mut up = s;
+        let mut dn = s;
+        up[k] = (s[k] + h).min(hi[k]);
+        dn[k] = (s[k] - h).max(lo[k]);
+        (up, dn, up[k] - dn[k])
+    })
+}
+
+/// One step of eq 11: s + Δs·grad M/|grad M|, projected onto E; `None` when the
+/// gradient is zero or not finite (no direction to go).
+pub fn ascent_step(domain: &Rectangle, s: [f64; 2], grad: [f64; 2], step: f64) -> Option<[f64; 2]> {
+    let norm = grad[0].hypot(grad[1]);
+    (norm.is_finite() && norm > 0.0)
+        .then(|| domain.project([s[0] + step * grad[0] / norm, s[1] + step * grad[1] / norm]))
 }
 
 /// Knobs of the gradient search.
@@ -123,19 +151,16 @@ pub fn maximize<E>(
     let mut m = eval(s, &mut evaluations)?;
     let mut step = settings.step_mn_per_m;
     let mut path = Vec::new();
-    let (lo, hi) = (domain.lo(), domain.hi());
     let stop = loop {
         if evaluations + 5 > settings.max_evaluations {
             path.push(point(s, m, [f64::NAN; 2], step));
             break StopReason::EvaluationBudget;
         }
         let mut grad = [0.0; 2];
-        for (k, g) in grad.iter_mut().enumerate() {
-            let mut up = s;
-            let mut dn = s;
-            up[k] = (s[k] + settings.difference_mn_per_m).min(hi[k]);
-            dn[k] = (s[k] - settings.difference_mn_per_m).max(lo[k]);
-            let width = up[k] - dn[k];
+        for (g, (up, dn, width)) in
+            grad.iter_mut()
+                .zip(difference_stencil(domain, s, settings.difference_mn_per_m))
+        {
             if width > 0.0 {
                 let mu = if up == s {
                     m
@@ -150,18 +175,16 @@ pub fn maximize<E>(
                 *g = (mu - md) / width;
             }
         }
-        let norm = grad[0].hypot(grad[1]);
         path.push(point(s, m, grad, step));
-        if norm.is_nan() || norm <= 0.0 {
+        if ascent_step(domain, s, grad, step).is_none() {
             break StopReason::ZeroGradient;
         }
         let mut improved = false;
         while step >= settings.min_step_mn_per_m {
-            let cand = domain.project([s[0] + step * grad[0] / norm, s[1] + step * grad[1] / norm]);
-            if cand == s {
+            let Some(cand) = ascent_step(domain, s, grad, step) else {
                 break;
-            }
-            if evaluations >= settings.max_evaluations {
+            };
+            if cand == s || evaluations >= settings.max_evaluations {
                 break;
             }
             let mc = eval(cand, &mut evaluations)?;
@@ -176,10 +199,9 @@ pub fn maximize<E>(
         if !improved {
             let last = path.len() - 1;
             path[last].step_mn_per_m = step;
-            let cand = domain.project([s[0] + step * grad[0] / norm, s[1] + step * grad[1] / norm]);
             break if step < settings.min_step_mn_per_m {
                 StopReason::StepBelowTolerance
-            } else if cand == s {
+            } else if ascent_step(domain, s, grad, step) == Some(s) {
                 StopReason::PinnedAtBoundary
             } else {
                 StopReason::EvaluationBudget

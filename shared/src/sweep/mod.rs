@@ -9,6 +9,7 @@
 
 pub mod lock;
 pub mod merge;
+pub mod optimize;
 pub mod output;
 pub mod physics;
 pub mod schedule;
@@ -166,6 +167,7 @@ pub fn plan_from_scenario(scenario: &crate::scenario::Scenario) -> Result<SweepP
         realizer: RealizerConfig::Physics,
         scenario_hash: scenario.physics_hash_hex()?,
         shard: None,
+        points: Vec::new(),
     })
 }
 
@@ -316,6 +318,7 @@ impl SweepSpec {
             realizer: self.realizer.clone(),
             scenario_hash: self.scenario_hash(),
             shard: None,
+            points: Vec::new(),
         }
     }
 }
@@ -357,12 +360,28 @@ pub struct SweepPlan {
     /// The part of the job list this directory runs (`--shard I/N`); `None`: all of it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub shard: Option<shard::Shard>,
+    /// Explicit stiffnesses run in addition to the grid (the evaluation points of
+    /// `wheelwear optimize`, appended round by round), N/m. They follow the grid points
+    /// in [`SweepPlan::grid`]'s index order, so appending keeps every index.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub points: Vec<Stiffness>,
 }
 
 impl SweepPlan {
     /// Grid points in index order: i_y · n_x + i_x (s_x fastest, as the scenario's
-    /// `grid_points`).
+    /// `grid_points`), then the explicit [`SweepPlan::points`] not on the grid.
     pub fn grid(&self) -> Vec<Stiffness> {
+        let mut g = self.rectangular_grid();
+        for p in &self.points {
+            if !g.iter().any(|q| same_point(*q, *p)) {
+                g.push(*p);
+            }
+        }
+        g
+    }
+
+    /// The rectangular grid alone, without the explicit points.
+    pub fn rectangular_grid(&self) -> Vec<Stiffness> {
         let mut g = Vec::with_capacity(self.s_x_n_per_m.len() * self.s_y_n_per_m.len());
         for &sy in &self.s_y_n_per_m {
             for &sx in &self.s_x_n_per_m {
@@ -385,10 +404,7 @@ impl SweepPlan {
     }
 
     pub fn is_snapshot_point(&self, s: Stiffness) -> bool {
-        self.snapshot_points.iter().any(|p| {
-            p.s_x_n_per_m.to_bits() == s.s_x_n_per_m.to_bits()
-                && p.s_y_n_per_m.to_bits() == s.s_y_n_per_m.to_bits()
-        })
+        self.snapshot_points.iter().any(|p| same_point(*p, s))
     }
 
     /// All jobs (of [`SweepPlan::shard`] only, when set), sorted by (grid point, seed).
@@ -430,6 +446,12 @@ impl SweepPlan {
         let text = serde_json::to_string_pretty(self).unwrap_or_default();
         write_atomic(&dir.join(files::PLAN), text.as_bytes())
     }
+}
+
+/// Whether two stiffnesses are the same job point (exact bits, as [`JobKey`]).
+pub fn same_point(a: Stiffness, b: Stiffness) -> bool {
+    a.s_x_n_per_m.to_bits() == b.s_x_n_per_m.to_bits()
+        && a.s_y_n_per_m.to_bits() == b.s_y_n_per_m.to_bits()
 }
 
 /// Writes a file so that a crash leaves either the old or the new content.
