@@ -58,7 +58,8 @@ enum Command {
     },
     /// One wear-to-exhaustion run: on a line (`--line`) or a stochastic realization.
     Simulate(simulate::SimulateArgs),
-    /// Maximise the mileage over the axle-box stiffnesses on a line (eq 11).
+    /// Maximise the expected mileage over the axle-box stiffnesses (eq 11, 22, 23) with
+    /// the sweep runner, or the mileage on a line (`--line`).
     Optimize(optimize::OptimizeArgs),
 }
 
@@ -67,6 +68,7 @@ fn main() -> ExitCode {
     init_tracing(match &cli.command {
         Command::Sweep(a) => sweep::log_file(&a.out),
         Command::Resume(a) => sweep::log_file(&a.dir),
+        Command::Optimize(a) => a.out.as_deref().and_then(sweep::log_file),
         _ => None,
     });
     wheelwear::protocol::ipc::quiet_logging();

@@ -107,7 +107,7 @@ pub struct RunReport {
 }
 
 /// Whether `arg` names a runner spec rather than a physics scenario.
-fn is_runner_spec(arg: &str) -> bool {
+pub(crate) fn is_runner_spec(arg: &str) -> bool {
     if arg == "trivial" {
         return true;
     }

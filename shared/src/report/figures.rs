@@ -222,17 +222,20 @@ fn decimals_for(span: f64) -> usize {
 }
 
 /// Cell edges around ascending grid coordinates: midpoints between neighbours, the outer
-/// cells as wide as their neighbour (±5 % of the value for a single point).
+/// cells as wide as their neighbour (±5 % of the value for a single point). The
+/// coordinates are stiffnesses, so the first edge never goes below 0 (a coarse 2×2 grid
+/// would otherwise put negative stiffness on the axes).
 fn cell_edges(c: &[f64]) -> Vec<f64> {
+    let low = |e: f64| if c[0] >= 0.0 { e.max(0.0) } else { e };
     match c.len() {
         0 => Vec::new(),
         1 => {
             let d = (c[0].abs() * 0.05).max(0.5);
-            vec![c[0] - d, c[0] + d]
+            vec![low(c[0] - d), c[0] + d]
         }
         n => {
             let mut e = Vec::with_capacity(n + 1);
-            e.push(c[0] - 0.5 * (c[1] - c[0]));
+            e.push(low(c[0] - 0.5 * (c[1] - c[0])));
             e.extend(c.windows(2).map(|w| 0.5 * (w[0] + w[1])));
             e.push(c[n - 1] + 0.5 * (c[n - 1] - c[n - 2]));
             e
@@ -1766,6 +1769,14 @@ pub(crate) mod tests {
     fn cell_edges_lie_midway_between_grid_points() {
         assert_eq!(cell_edges(&[1.0, 2.0, 4.0]), vec![0.5, 1.5, 3.0, 5.0]);
         assert_eq!(cell_edges(&[10.0]), vec![9.5, 10.5]);
+    }
+
+    #[test]
+    fn cell_edges_of_a_coarse_stiffness_grid_stay_non_negative() {
+        // The README job's 2×2 grid, s_x 5 and 60 MN/m: the outer cell would start at
+        // −22.5 MN/m; it starts at 0.
+        assert_eq!(cell_edges(&[5.0, 60.0]), vec![0.0, 32.5, 87.5]);
+        assert_eq!(cell_edges(&[0.2]), vec![0.0, 0.7]);
     }
 
     #[test]

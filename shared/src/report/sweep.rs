@@ -1,17 +1,20 @@
 //! The report of a sweep directory: reads what the runner wrote (plan, scenario,
-//! journal) and maps it onto the figure inputs. What a sweep does not hold is listed
-//! as "not available" with the reason, never invented.
+//! journal, and `optimum.json` of a search by `wheelwear optimize`) and maps it onto
+//! the figure inputs. What a directory does not hold is listed as "not available" with
+//! the reason, never invented.
 
 use std::path::Path;
 
 use super::{
-    Input, Marginals, OperationTrace, PathOverlay, ProfileBand, ReportError, ReportFiles,
-    ReportInputs, ReportSettings, ReportSummary, SampleCounts, grids_from_fields, write_report,
+    Input, Marginals, OperationTrace, PathOverlay, ProfileBand, ProfileSequence, ReportError,
+    ReportFiles, ReportInputs, ReportSettings, ReportSummary, SampleCounts, grids_from_fields,
+    write_report,
 };
 use crate::network::semi_markov::OperationProcess;
 use crate::protocol::SampleRecord;
 use crate::scenario::Scenario;
-use crate::sweep::{SweepPlan, files, output};
+use crate::sweep::optimize::{OPTIMUM_JSON, OptimumFile};
+use crate::sweep::{SweepPlan, files, output, same_point};
 
 /// At most this many grid points get a marginal density (the figure stays legible).
 const MAX_MARGINALS: usize = 4;
@@ -37,22 +40,67 @@ pub fn inputs_from_sweep(dir: &Path) -> Result<ReportInputs, ReportError> {
         .map_err(|e| invalid(files::JOURNAL, e))?
         .records;
     let fields = output::fields(&plan, &records);
-    let (mean, deviation, governing) = grids_from_fields(&fields);
+    let search = if dir.join(OPTIMUM_JSON).exists() {
+        Some(OptimumFile::load(dir).map_err(|e| invalid(OPTIMUM_JSON, e))?)
+    } else {
+        None
+    };
+    // The maps show a rectangular grid: this directory's, else that of the sweep the
+    // search started from; a search's own points (crosses of difference stencils) are
+    // drawn as its path, not as cells.
+    let (map_source, map_fields) = map_fields(dir, &plan, &fields, search.as_ref())?;
 
-    let best = fields
+    let best = map_fields
         .iter()
         .filter_map(|p| p.mean_mu_km.map(|m| (m, p)))
         .max_by(|a, b| a.0.total_cmp(&b.0));
-    let optimum = best.map(|(m, p)| super::OptimumSummary {
-        s_x_mn_per_m: p.s_x_n_per_m * 1e-6,
-        s_y_mn_per_m: p.s_y_n_per_m * 1e-6,
-        mean_km: m,
-        standard_error_km: p.standard_error_km.unwrap_or(f64::NAN),
-        deviation_km: p.deviation_mu_km.unwrap_or(f64::NAN),
-    });
+    let optimum = match &search {
+        Some(f) => Some(super::OptimumSummary {
+            s_x_mn_per_m: f.optimum.stiffness_mn_per_m[0],
+            s_y_mn_per_m: f.optimum.stiffness_mn_per_m[1],
+            mean_km: f.optimum.mean_km,
+            standard_error_km: f.optimum.standard_error_km.unwrap_or(f64::NAN),
+            deviation_km: f.optimum.deviation_km.unwrap_or(f64::NAN),
+        }),
+        None => best.map(|(m, p)| super::OptimumSummary {
+            s_x_mn_per_m: p.s_x_n_per_m * 1e-6,
+            s_y_mn_per_m: p.s_y_n_per_m * 1e-6,
+            mean_km: m,
+            standard_error_km: p.standard_error_km.unwrap_or(f64::NAN),
+            deviation_km: p.deviation_mu_km.unwrap_or(f64::NAN),
+        }),
+    };
+    let trace_km = optimum.as_ref().map_or(24_000.0, |o| o.mean_km);
     let overlay = PathOverlay {
-        path: Vec::new(),
+        path: search.as_ref().map_or_else(Vec::new, |f| {
+            f.path
+                .iter()
+                .map(|q| {
+                    (
+                        q.estimate.stiffness_mn_per_m[0],
+                        q.estimate.stiffness_mn_per_m[1],
+                    )
+                })
+                .collect()
+        }),
         optimum: optimum.as_ref().map(|o| (o.s_x_mn_per_m, o.s_y_mn_per_m)),
+    };
+    let (mean, deviation, governing) = if map_fields.is_empty() {
+        let why = "no rectangular (s_x, s_y) grid in this directory; run `wheelwear sweep` \
+                   first and pass it with `optimize --from-sweep`";
+        (
+            Input::Missing(why.into()),
+            Input::Missing(why.into()),
+            Input::Missing(why.into()),
+        )
+    } else {
+        let (m, d, g) = grids_from_fields(&map_fields);
+        (Input::Present(m), Input::Present(d), Input::Present(g))
+    };
+    let fields = if map_fields.is_empty() {
+        fields
+    } else {
+        map_fields
     };
 
     let mut marginal_points: Vec<((f64, f64), Vec<f64>)> = Vec::new();
@@ -78,7 +126,7 @@ pub fn inputs_from_sweep(dir: &Path) -> Result<ReportInputs, ReportError> {
     let band = profile_band(&records);
     let scenario = Scenario::load(&dir.join(files::SCENARIO));
     let operation = match &scenario {
-        Ok(s) => operation_trace(s, plan.first_seed, best.map_or(24_000.0, |b| b.0)),
+        Ok(s) => operation_trace(s, plan.first_seed, trace_km),
         Err(_) => Input::Missing("the sweep's scenario.toml is not a physics scenario".into()),
     };
 
@@ -102,6 +150,25 @@ pub fn inputs_from_sweep(dir: &Path) -> Result<ReportInputs, ReportError> {
             s.operation.states.len().to_string(),
         ));
     }
+    if let Some(f) = &search {
+        scenario_table.push((
+            "search: start s_0, MN/m".into(),
+            format!("({:.4}, {:.4})", f.start_mn_per_m[0], f.start_mn_per_m[1]),
+        ));
+        scenario_table.push((
+            "search: Δs, h, tolerance, MN/m".into(),
+            format!(
+                "{}, {}, {}",
+                f.settings.step_mn_per_m,
+                f.settings.difference_mn_per_m,
+                f.settings.min_step_mn_per_m
+            ),
+        ));
+        scenario_table.push((
+            "search: common seeds".into(),
+            format!("{}..{}", f.first_seed, f.first_seed + f.seeds),
+        ));
+    }
     let summary = ReportSummary {
         scenario_name: dir.display().to_string(),
         scenario_hash: plan.scenario_hash.clone(),
@@ -113,27 +180,151 @@ pub fn inputs_from_sweep(dir: &Path) -> Result<ReportInputs, ReportError> {
             failed,
         }),
         scenario_table,
-        notes: vec![
-            "The optimum marked is the best grid point of the sweep (no gradient path: the \
-             stochastic optimiser is not part of this sweep)."
-                .into(),
-        ],
+        notes: notes(search.as_ref(), &map_source),
     };
     Ok(ReportInputs {
         summary,
         operation,
-        profiles: Input::Missing(
-            "a sweep journal keeps wheel profiles only at the snapshot distances; the \
-             step-by-step sequence of one realization is not stored"
-                .into(),
-        ),
+        profiles: profile_sequence(&plan, &records),
         band,
-        mean_field: Input::Present(mean),
-        deviation_field: Input::Present(deviation),
+        mean_field: mean,
+        deviation_field: deviation,
         overlay,
         marginals,
-        governing: Input::Present(governing),
+        governing,
         settings: ReportSettings::default(),
+    })
+}
+
+/// Where the maps come from and their fields: the rectangular grid of `dir`, else that
+/// of the search's `--from-sweep` directory, else none.
+fn map_fields(
+    dir: &Path,
+    plan: &SweepPlan,
+    fields: &[output::PointFields],
+    search: Option<&OptimumFile>,
+) -> Result<(String, Vec<output::PointFields>), ReportError> {
+    let on_grid = |plan: &SweepPlan, fields: &[output::PointFields]| -> Vec<output::PointFields> {
+        let grid = plan.rectangular_grid();
+        fields
+            .iter()
+            .filter(|f| {
+                grid.iter().any(|g| {
+                    same_point(
+                        *g,
+                        crate::protocol::Stiffness {
+                            s_x_n_per_m: f.s_x_n_per_m,
+                            s_y_n_per_m: f.s_y_n_per_m,
+                        },
+                    )
+                })
+            })
+            .cloned()
+            .collect()
+    };
+    let own = on_grid(plan, fields);
+    if !own.is_empty() {
+        return Ok((dir.display().to_string(), own));
+    }
+    let Some(src) = search.and_then(|f| f.from_sweep.as_ref()) else {
+        return Ok((String::new(), Vec::new()));
+    };
+    let src_plan = SweepPlan::load(src).map_err(|e| invalid("optimum.json: from_sweep", e))?;
+    let src_records: Vec<SampleRecord> = crate::journal::read(&src.join(files::JOURNAL))
+        .map_err(|e| invalid("optimum.json: from_sweep", e))?
+        .records;
+    let src_fields = output::fields(&src_plan, &src_records);
+    Ok((src.display().to_string(), on_grid(&src_plan, &src_fields)))
+}
+
+/// The key remarks of `index.html`: what the marked optimum is, the stop reason and the
+/// eq 23 region.
+fn notes(search: Option<&OptimumFile>, map_source: &str) -> Vec<String> {
+    let Some(f) = search else {
+        return vec![
+            "The optimum marked is the best grid point of the sweep (no gradient path: run \
+             `wheelwear optimize --from-sweep` on this directory for one)."
+                .into(),
+        ];
+    };
+    let mut n = vec![format!(
+        "Optimum s* of the gradient search (eq 11 on M = Eμ, eq 22): {} accepted points, \
+         {} points evaluated with {} common seeds each, stop: {:?}.",
+        f.path.len(),
+        f.points_evaluated,
+        f.seeds,
+        f.stop
+    )];
+    if !map_source.is_empty() {
+        n.push(format!("Maps: the sweep grid of {map_source}."));
+    }
+    if let Some(r) = &f.region {
+        n.push(format!(
+            "Eq 23 region (ε = {} %, over the {}): {} points with M ≥ {:.0} km (max M {:.0} km).",
+            r.epsilon * 100.0,
+            r.source,
+            r.points.len(),
+            r.threshold_km,
+            r.max_mean_km
+        ));
+        if let Some(p) = r.lowest_deviation {
+            n.push(format!(
+                "Lowest D in the region: s = ({:.4}, {:.4}) MN/m, M = {:.0} km, D = {} km.",
+                p.stiffness_mn_per_m[0],
+                p.stiffness_mn_per_m[1],
+                p.mean_km,
+                p.deviation_km.map_or("-".into(), |d| format!("{d:.0}"))
+            ));
+        }
+    }
+    n
+}
+
+/// Fig. 8: the profiles of the leading wheelset's right wheel (index 1) of the first
+/// seed at the first snapshot point, every profile its sample holds, by distance (the
+/// physics realizer adds every wear step's profiles to that seed's sample).
+fn profile_sequence(plan: &SweepPlan, records: &[SampleRecord]) -> Input<ProfileSequence> {
+    let Some(at) = plan.snapshot_points.first() else {
+        return Input::Missing("the sweep has no snapshot grid point".into());
+    };
+    let sample = records
+        .iter()
+        .filter(|r| r.seed == plan.first_seed && same_point(r.stiffness, *at))
+        .find_map(|r| r.outcome.as_ref().ok());
+    let Some(sample) = sample else {
+        return Input::Missing(format!(
+            "no successful realization of seed {} at the snapshot point ({}, {}) MN/m",
+            plan.first_seed,
+            at.s_x_n_per_m * 1e-6,
+            at.s_y_n_per_m * 1e-6
+        ));
+    };
+    let mut snaps: Vec<_> = sample
+        .snapshots
+        .iter()
+        .filter(|q| q.radius_mm.len() > 1 && q.y_mm.len() == q.radius_mm[1].len())
+        .collect();
+    snaps.sort_by(|a, b| a.distance_km.total_cmp(&b.distance_km));
+    snaps.dedup_by(|a, b| a.distance_km == b.distance_km);
+    if snaps.len() < 2 {
+        return Input::Missing(
+            "the realization at the snapshot point holds fewer than two profiles".into(),
+        );
+    }
+    let y = snaps[0].y_mm.clone();
+    Input::Present(ProfileSequence {
+        steps: snaps
+            .iter()
+            .filter(|q| q.y_mm == y)
+            .map(|q| (q.distance_km, q.radius_mm[1].clone()))
+            .collect(),
+        y_mm: y,
+        wheel: format!(
+            "wheelset 1, right; seed {} at ({:.3}, {:.3}) MN/m",
+            plan.first_seed,
+            at.s_x_n_per_m * 1e-6,
+            at.s_y_n_per_m * 1e-6
+        ),
     })
 }
 

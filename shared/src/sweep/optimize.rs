@@ -623,10 +623,90 @@ impl<'a> InProcessPoints<'a> {
     }
 }
 
+/// The runner of a [`DirPoints`] in this process (tests): runs the plan's pending jobs
+/// with `realizer`, journals them and writes the outputs, as the coordinator does.
+#[cfg(test)]
+pub(crate) fn run_pending_in_process(
+    realizer: &dyn Realizer,
+    ran: &mut Vec<crate::protocol::JobKey>,
+    dir: &Path,
+    plan: &SweepPlan,
+) -> Result<(), SweepError> {
+    let path = dir.join(files::JOURNAL);
+    let mut records = crate::journal::recover::<SampleRecord>(&path)?.records;
+    let (pending, _) = super::output::pending_jobs(plan, &records);
+    let jobs: Vec<JobSpec> = pending.iter().map(|(j, _)| *j).collect();
+    let new = run_in_process(realizer, &jobs, 2);
+    let mut w = crate::journal::JournalWriter::open(&path)?;
+    for r in &new {
+        w.append(r)?;
+        ran.push(r.key());
+    }
+    w.sync()?;
+    records.extend(new);
+    super::output::write_all(dir, plan, &records, &Default::default())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::sweep::TrivialRealizer;
+
+    #[test]
+    fn a_search_in_a_directory_resumes_without_running_any_job_twice() {
+        let dir = std::env::temp_dir().join(format!("wheelwear-opt-resume-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let r = ridge_at(1.5, 2.5);
+        let mut spec = crate::sweep::SweepSpec::builtin("trivial").unwrap();
+        spec.realizer = crate::sweep::RealizerConfig::Trivial(r.clone());
+        spec.seeds = 4;
+        let mut plan = spec.plan();
+        plan.s_x_n_per_m.clear();
+        plan.s_y_n_per_m.clear();
+        let domain = trivial_domain();
+        let settings = StochasticSettings::for_domain(&domain);
+        let search =
+            |plan: SweepPlan, ran: &mut Vec<crate::protocol::JobKey>, fail_after: usize| {
+                let mut rounds = 0;
+                let mut pts = DirPoints {
+                    dir: dir.clone(),
+                    plan,
+                    known: Vec::new(),
+                    reusable: Vec::new(),
+                    run: |d: &Path, p: &SweepPlan| -> Result<(), SweepError> {
+                        rounds += 1;
+                        if rounds > fail_after {
+                            // A coordinator killed before this round ran anything.
+                            return Err(SweepError::UnknownScenario("stopped".into()));
+                        }
+                        run_pending_in_process(&r, ran, d, p)
+                    },
+                };
+                maximize_expected(&domain, [4.0, 0.5], &settings, |b| pts.evaluate(b))
+            };
+        let mut ran = Vec::new();
+        assert!(search(plan.clone(), &mut ran, 5).is_err());
+        let first = ran.len();
+        // Resume: the stored plan (with its points) and the journal; same search again.
+        let stored = SweepPlan::load(&dir).unwrap();
+        assert!(!stored.points.is_empty());
+        let resumed = search(stored, &mut ran, usize::MAX).unwrap();
+        let mut keys = ran.clone();
+        keys.sort();
+        keys.dedup();
+        assert_eq!(keys.len(), ran.len(), "a job ran twice");
+        assert!(ran.len() > first);
+        // Uninterrupted, in-process: the same search, bit for bit.
+        let mut direct = InProcessPoints::new(&r, 0, 4);
+        let reference = maximize_expected(&domain, [4.0, 0.5], &settings, |b| {
+            Ok::<_, ()>(direct.evaluate(b))
+        })
+        .unwrap();
+        assert_eq!(resumed, reference);
+        let fin = SweepPlan::load(&dir).unwrap();
+        assert_eq!(ran.len(), 4 * reference.points_evaluated);
+    }
 
     /// E of the trivial runner spec, 0.2–5 MN/m on both axes.
     fn trivial_domain() -> Rectangle {
