@@ -1,0 +1,194 @@
+//! End-to-end tests of `wheelwear optimize`: the stochastic gradient search run by the
+//! real coordinator and two real `wheelwear-worker` processes over iceoryx2, on the
+//! trivial realizer of `tests/scenarios/tiny_optimum.toml` (known optimum (1.5, 2.5)
+//! MN/m; why it is small: see the file).
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+use wheelwear::journal;
+use wheelwear::protocol::SampleRecord;
+use wheelwear::sweep::files;
+use wheelwear::sweep::optimize::{OPTIMUM_JSON, OptimumFile};
+use wheelwear_e2e::{bin_path, run_wheelwear, scratch_dir};
+
+fn scenario() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/tiny_optimum.toml")
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+fn records(dir: &Path) -> Vec<SampleRecord> {
+    journal::read::<SampleRecord>(&dir.join(files::JOURNAL))
+        .map(|c| c.records)
+        .unwrap_or_default()
+}
+
+fn optimize_args<'a>(scenario: &'a Path, out: &'a Path) -> Vec<&'a str> {
+    vec![
+        "optimize",
+        s(scenario),
+        "--out",
+        s(out),
+        "--workers",
+        "2",
+        "--start",
+        "4,0.5",
+    ]
+}
+
+#[test]
+fn optimize_over_worker_processes_ends_at_the_known_optimum() {
+    let dir = scratch_dir("optimize-known");
+    let sc = scenario();
+    let (ok, stdout, stderr) = run_wheelwear(&optimize_args(&sc, &dir));
+    assert!(ok, "{stderr}");
+    assert!(stdout.contains("optimum s* = ("), "{stdout}");
+    let f = OptimumFile::load(&dir).unwrap();
+    let o = f.optimum.stiffness_mn_per_m;
+    // The search's documented tolerance (Δs halved below min_step along the gradient)
+    // plus the h-wide difference bias on the curved ridge: 2 × min_step per axis.
+    let tol = 2.0 * f.settings.min_step_mn_per_m;
+    assert!(
+        (o[0] - 1.5).abs() < tol && (o[1] - 2.5).abs() < tol,
+        "s* = {o:?}, tolerance {tol}"
+    );
+    assert_eq!(f.optimum.n, 4);
+    assert!(f.optimum.standard_error_km.is_some() && f.optimum.deviation_km.is_some());
+    assert_eq!(f.path[0].estimate.stiffness_mn_per_m, [4.0, 0.5]);
+    // Every evaluation point ran all 4 common seeds, once each.
+    let recs = records(&dir);
+    assert_eq!(recs.len(), 4 * f.points_evaluated);
+    // The report follows: the Eμ map is not available without a grid, the path and the
+    // optimum are in index.html's key numbers.
+    let index = std::fs::read_to_string(dir.join("report/index.html")).unwrap();
+    assert!(
+        index.contains("Optimum s* of the gradient search"),
+        "{index}"
+    );
+    assert!(index.contains("Eq 23 region"), "{index}");
+}
+
+#[test]
+fn optimize_killed_and_rerun_gives_the_same_optimum_without_rerunning_jobs() {
+    let sc = scenario();
+    let reference = scratch_dir("optimize-uninterrupted");
+    let (ok, _, stderr) = run_wheelwear(&optimize_args(&sc, &reference));
+    assert!(ok, "{stderr}");
+    let total = records(&reference).len();
+
+    let dir = scratch_dir("optimize-killed");
+    let mut child = Command::new(bin_path("wheelwear"))
+        .args(optimize_args(&sc, &dir))
+        .arg("--quiet")
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let deadline = Instant::now() + Duration::from_secs(60);
+    while records(&dir).len() < total / 3 {
+        assert!(Instant::now() < deadline, "the search made no progress");
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    child.kill().unwrap(); // SIGKILL
+    child.wait().unwrap();
+    let before = records(&dir).len();
+    assert!(before < total, "killed after the end ({before} of {total})");
+
+    let (ok, _, stderr) = run_wheelwear(&optimize_args(&sc, &dir));
+    assert!(ok, "{stderr}");
+    assert_eq!(
+        std::fs::read(dir.join(OPTIMUM_JSON)).unwrap(),
+        std::fs::read(reference.join(OPTIMUM_JSON)).unwrap()
+    );
+    // No job ran twice: one record per (stiffness, seed), as many as uninterrupted.
+    let recs = records(&dir);
+    let mut keys: Vec<_> = recs.iter().map(|r| r.key()).collect();
+    keys.sort();
+    keys.dedup();
+    assert_eq!(keys.len(), recs.len());
+    assert_eq!(recs.len(), total);
+}
+
+#[test]
+fn optimize_from_a_sweep_starts_at_its_best_point_and_reuses_its_samples() {
+    let sc = scenario();
+    let sweep = scratch_dir("optimize-source-sweep");
+    let (ok, _, stderr) = run_wheelwear(&[
+        "sweep",
+        s(&sc),
+        "--out",
+        s(&sweep),
+        "--workers",
+        "2",
+        "--quiet",
+    ]);
+    assert!(ok, "{stderr}");
+    let dir = scratch_dir("optimize-from-sweep");
+    let (ok, stdout, stderr) = run_wheelwear(&[
+        "optimize",
+        s(&sc),
+        "--out",
+        s(&dir),
+        "--workers",
+        "2",
+        "--from-sweep",
+        s(&sweep),
+    ]);
+    assert!(ok, "{stderr}");
+    let f = OptimumFile::load(&dir).unwrap();
+    // Best grid point of the 3 × 3 grid over 0.2–5 MN/m around the ridge at (1.5, 2.5):
+    // (2.6, 2.6) MN/m.
+    let start = f.path[0].estimate.stiffness_mn_per_m;
+    assert!(
+        (start[0] - 2.6).abs() < 1e-9 && (start[1] - 2.6).abs() < 1e-9,
+        "{start:?}"
+    );
+    // Its four samples were copied from the sweep's journal, not recomputed: the very
+    // same records (compute time included).
+    let src = records(&sweep);
+    let own = records(&dir);
+    let at_start: Vec<&SampleRecord> = own
+        .iter()
+        .filter(|r| (r.stiffness.s_x_n_per_m - 2.6e6).abs() < 1e-3)
+        .filter(|r| (r.stiffness.s_y_n_per_m - 2.6e6).abs() < 1e-3)
+        .collect();
+    assert_eq!(at_start.len(), 4);
+    for r in at_start {
+        assert!(src.contains(r), "{r:?} not from the sweep");
+    }
+    let region = f.region.as_ref().unwrap();
+    assert!(region.source.contains("grid of"), "{}", region.source);
+    assert!(stdout.contains("eq 23 region"), "{stdout}");
+    // The report draws the path over the sweep's maps.
+    let svg = std::fs::read_to_string(dir.join("report/fig10_mean.svg")).unwrap();
+    assert!(svg.contains("<polyline"), "path missing from the Eμ map");
+
+    // A sweep of another scenario is refused, naming both hashes.
+    let other = scratch_dir("optimize-other-sweep");
+    let tiny = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/tiny.toml");
+    let (ok, _, stderr) = run_wheelwear(&[
+        "sweep",
+        s(&tiny),
+        "--out",
+        s(&other),
+        "--workers",
+        "2",
+        "--quiet",
+    ]);
+    assert!(ok, "{stderr}");
+    let refused = scratch_dir("optimize-refused");
+    let (ok, _, stderr) = run_wheelwear(&[
+        "optimize",
+        s(&sc),
+        "--out",
+        s(&refused),
+        "--from-sweep",
+        s(&other),
+    ]);
+    assert!(!ok);
+    assert!(stderr.contains("another scenario"), "{stderr}");
+}
