@@ -320,7 +320,7 @@ fn profile_sequence(plan: &SweepPlan, records: &[SampleRecord]) -> Input<Profile
             .collect(),
         y_mm: y,
         wheel: format!(
-            "wheelset 1, right; seed {} at ({:.3}, {:.3}) MN/m",
+            "ws 1 right, seed {}, ({:.2}, {:.2}) MN/m",
             plan.first_seed,
             at.s_x_n_per_m * 1e-6,
             at.s_y_n_per_m * 1e-6
@@ -369,4 +369,126 @@ fn operation_trace(s: &Scenario, seed: u64, distance_km: f64) -> Input<Operation
         .map(|v| (v.state as u32, v.start_m * 1e-3, v.end_m * 1e-3))
         .collect();
     Input::Present(OperationTrace { states, runs })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::testkit::{data_polylines, parse_xml, png_dimensions, scratch};
+    use super::*;
+    use crate::mileage::optimize::Rectangle;
+    use crate::sweep::optimize::{
+        DirPoints, StochasticSettings, maximize_expected, run_pending_in_process,
+    };
+    use crate::sweep::{RealizerConfig, SweepSpec, TrivialRealizer};
+
+    /// A 3 × 3 trivial sweep with 4 seeds in `dir`, then a search over the same
+    /// directory (its grid is the maps' grid) with its `optimum.json`.
+    fn sweep_and_search(dir: &Path) -> OptimumFile {
+        let r = TrivialRealizer {
+            optimum: crate::protocol::Stiffness {
+                s_x_n_per_m: 1.5e6,
+                s_y_n_per_m: 2.5e6,
+            },
+            ..TrivialRealizer::default()
+        };
+        let mut spec = SweepSpec::builtin("trivial").expect("built-in");
+        spec.realizer = RealizerConfig::Trivial(r.clone());
+        spec.s_x.n = 3;
+        spec.s_y.n = 3;
+        spec.seeds = 4;
+        let plan = spec.plan();
+        plan.store(dir).expect("plan");
+        std::fs::write(dir.join(files::SCENARIO), spec.to_toml()).expect("scenario");
+        let mut ran = Vec::new();
+        run_pending_in_process(&r, &mut ran, dir, &plan).expect("sweep");
+        let domain = Rectangle {
+            sx_min_mn_per_m: 0.2,
+            sx_max_mn_per_m: 5.0,
+            sy_min_mn_per_m: 0.2,
+            sy_max_mn_per_m: 5.0,
+        };
+        let settings = StochasticSettings::for_domain(&domain);
+        let mut points = DirPoints {
+            dir: dir.to_path_buf(),
+            known: plan.rectangular_grid(),
+            plan,
+            reusable: Vec::new(),
+            run: |d: &Path, p: &SweepPlan| run_pending_in_process(&r, &mut ran, d, p),
+        };
+        let res = maximize_expected(&domain, [4.0, 0.5], &settings, |b| points.evaluate(b))
+            .expect("search");
+        let file = OptimumFile {
+            scenario_hash: points.plan.scenario_hash.clone(),
+            domain_mn_per_m: domain,
+            start_mn_per_m: [4.0, 0.5],
+            settings,
+            first_seed: 0,
+            seeds: 4,
+            from_sweep: None,
+            optimum: res.optimum,
+            stop: res.stop,
+            points_evaluated: res.points_evaluated,
+            path: res.path,
+            region: None,
+        };
+        file.store(dir).expect("optimum.json");
+        file
+    }
+
+    #[test]
+    fn report_of_a_search_draws_its_path_profiles_and_key_numbers() {
+        let dir = scratch("sweep-search");
+        let f = sweep_and_search(&dir);
+        let files = write_sweep_report(&dir).expect("report");
+        let out = dir.join("report");
+        // Every figure but Fig. 7 (the trivial realizer has no operation process).
+        for st in files
+            .figures
+            .iter()
+            .filter(|st| st.stem != "fig7_operation")
+        {
+            let super::super::FigureOutcome::Rendered(ff) = &st.outcome else {
+                panic!("{} not rendered: {:?}", st.stem, st.outcome);
+            };
+            let png = std::fs::read(&ff.png).expect("png");
+            assert_eq!(png_dimensions(&png), Ok((900, 600)), "{}", st.stem);
+            parse_xml(&std::fs::read_to_string(&ff.svg).expect("svg")).expect("svg xml");
+        }
+        // Fig. 8: every profile of seed 0 at the snapshot point (centre, 2.6 MN/m),
+        // m curves and m − 1 radius decrements.
+        let plan = SweepPlan::load(&dir).expect("plan");
+        let records: Vec<SampleRecord> = crate::journal::read(&dir.join(files::JOURNAL))
+            .expect("journal")
+            .records;
+        let centre = plan.snapshot_points[0];
+        let m = records
+            .iter()
+            .find(|r| r.seed == 0 && same_point(r.stiffness, centre))
+            .and_then(|r| r.outcome.as_ref().ok())
+            .expect("seed 0 at the centre")
+            .snapshots
+            .len();
+        assert!(m >= 2, "{m}");
+        let fig8 = std::fs::read_to_string(out.join("fig8_profiles.svg")).expect("fig8");
+        assert_eq!(data_polylines(&parse_xml(&fig8).expect("xml")), 2 * m - 1);
+        // Fig. 10: one path polyline; its cells are the 9 grid points only, none of the
+        // search's stencil points.
+        let map = std::fs::read_to_string(out.join("fig10_mean.svg")).expect("map");
+        assert_eq!(data_polylines(&parse_xml(&map).expect("xml")), 1);
+        let inputs = inputs_from_sweep(&dir).expect("inputs");
+        let Input::Present(mean) = &inputs.mean_field else {
+            panic!("no map")
+        };
+        assert_eq!(mean.values.len() * mean.values[0].len(), 9);
+        assert!(mean.sx_mn_per_m.iter().all(|v| *v > 0.0));
+        assert_eq!(inputs.overlay.path.len(), f.path.len());
+        // index.html: the optimum's numbers as the search found them.
+        let html = std::fs::read_to_string(&files.index_html).expect("html");
+        let o = f.optimum.stiffness_mn_per_m;
+        assert!(
+            html.contains(&format!("({:.3}, {:.3}) MN/m", o[0], o[1])),
+            "{html}"
+        );
+        assert!(html.contains("Optimum s* of the gradient search"), "{html}");
+    }
 }
