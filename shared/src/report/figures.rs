@@ -521,8 +521,10 @@ impl Plot for SequencePlot<'_> {
         };
 
         let (z_lo, z_hi) = padded_range(self.pick.iter().flat_map(|&i| d.steps[i].1.iter()), 0.05);
+        // A long wheel label shrinks the title rather than clipping it.
+        let title_pt = (TITLE_PT * 52.0 / title.chars().count() as f64).clamp(16.0, TITLE_PT);
         let mut upper = ChartBuilder::on(&top)
-            .caption(title, font(TITLE_PT))
+            .caption(title, font(title_pt))
             .margin(10)
             .margin_bottom(4)
             .x_label_area_size(30)
@@ -534,7 +536,7 @@ impl Plot for SequencePlot<'_> {
         let fmt_y = move |v: &f64| fixed(*v, dy);
         upper
             .configure_mesh()
-            .y_desc("profile height z (mm)")
+            .y_desc("wheel profile r or z (mm)")
             .x_label_formatter(&fmt_y)
             .y_label_formatter(&fmt_z)
             .light_line_style(WHITE)
@@ -683,7 +685,7 @@ impl Plot for BandPlot<'_> {
         let fmt_z = move |v: &f64| fixed(*v, dz);
         upper
             .configure_mesh()
-            .y_desc("profile height z (mm)")
+            .y_desc("wheel profile r or z (mm)")
             .x_label_formatter(&fmt_y)
             .y_label_formatter(&fmt_z)
             .light_line_style(WHITE)

@@ -320,12 +320,18 @@ fn profile_sequence(plan: &SweepPlan, records: &[SampleRecord]) -> Input<Profile
             .collect(),
         y_mm: y,
         wheel: format!(
-            "ws 1 right, seed {}, ({:.2}, {:.2}) MN/m",
+            "ws 1 right, seed {}, s = ({}, {}) MN/m",
             plan.first_seed,
-            at.s_x_n_per_m * 1e-6,
-            at.s_y_n_per_m * 1e-6
+            short(at.s_x_n_per_m * 1e-6),
+            short(at.s_y_n_per_m * 1e-6)
         ),
     })
+}
+
+/// `v` with at most three decimals and no trailing zeros.
+fn short(v: f64) -> String {
+    let t = format!("{v:.3}");
+    t.trim_end_matches('0').trim_end_matches('.').to_string()
 }
 
 /// Fig. 9: the leading wheelset's right wheel (index 1) at the first snapshot distance,

@@ -704,7 +704,9 @@ mod tests {
         })
         .unwrap();
         assert_eq!(resumed, reference);
+        // plan.json reads back bit for bit: no point was added twice.
         let fin = SweepPlan::load(&dir).unwrap();
+        assert_eq!(fin.points.len(), reference.points_evaluated);
         assert_eq!(ran.len(), 4 * reference.points_evaluated);
     }
 
