@@ -181,6 +181,32 @@ impl Irregularity {
         })
     }
 
+    /// [`Irregularity::generate`] through a small per-thread cache: a realization is a pure
+    /// function of (seed, length, settings), and the mileage loop runs the same section
+    /// kinds with the same seeds at every wear step, so generating each once saves the
+    /// 200-component sums (≈ 2 ms per 550 m) on every later run. Holds the last
+    /// [`IRREGULARITY_CACHE_ENTRIES`] realizations (≈ 45 kB each at the defaults).
+    pub fn cached(
+        seed: u64,
+        length_m: f64,
+        settings: &IrregularitySettings,
+    ) -> Result<std::rc::Rc<Self>, IrregularityError> {
+        let key = CacheKey::new(seed, length_m, settings);
+        if let Some(hit) =
+            CACHE.with_borrow(|c| c.iter().find(|(k, _)| *k == key).map(|(_, v)| v.clone()))
+        {
+            return Ok(hit);
+        }
+        let irr = std::rc::Rc::new(Self::generate(seed, length_m, settings)?);
+        CACHE.with_borrow_mut(|c| {
+            if c.len() >= IRREGULARITY_CACHE_ENTRIES {
+                c.remove(0);
+            }
+            c.push((key, irr.clone()));
+        });
+        Ok(irr)
+    }
+
     /// Lateral position and its derivative along the track (m, m/m) of the left and right
     /// rail at distance `s_m` (held constant beyond the tabulated length). Cubic Hermite
     /// interpolation with central-difference slopes: the slope is continuous, so the
@@ -207,6 +233,42 @@ impl Irregularity {
     pub fn step_m(&self) -> f64 {
         self.step_m
     }
+}
+
+/// Realizations a thread's cache holds (oldest dropped first): more than the directed
+/// section kinds of a typical network.
+pub const IRREGULARITY_CACHE_ENTRIES: usize = 64;
+
+/// Everything a realization depends on, bit for bit.
+#[derive(Clone, Copy, PartialEq, Eq)]
+struct CacheKey {
+    seed: u64,
+    length_bits: u64,
+    level: IrregularityLevel,
+    wavelength_bits: [u64; 2],
+    components: usize,
+    correlation_bits: u64,
+    grid_step_bits: u64,
+}
+
+impl CacheKey {
+    fn new(seed: u64, length_m: f64, s: &IrregularitySettings) -> Self {
+        Self {
+            seed,
+            length_bits: length_m.to_bits(),
+            level: s.level,
+            wavelength_bits: [s.min_wavelength_m.to_bits(), s.max_wavelength_m.to_bits()],
+            components: s.components,
+            correlation_bits: s.rail_correlation.to_bits(),
+            grid_step_bits: s.grid_step_m.to_bits(),
+        }
+    }
+}
+
+type Cache = Vec<(CacheKey, std::rc::Rc<Irregularity>)>;
+
+thread_local! {
+    static CACHE: std::cell::RefCell<Cache> = const { std::cell::RefCell::new(Vec::new()) };
 }
 
 /// Cubic Hermite value and derivative on [k, k+1] at fraction t, slopes by central
@@ -288,6 +350,31 @@ mod tests {
         let c = Irregularity::generate(8, 300.0, &s).unwrap();
         assert_eq!(a, b);
         assert_ne!(a.samples().0, c.samples().0);
+    }
+
+    #[test]
+    fn cached_realizations_equal_generated_ones_and_depend_on_every_setting() {
+        let s = IrregularitySettings::default();
+        let a = Irregularity::cached(11, 250.0, &s).unwrap();
+        let b = Irregularity::cached(11, 250.0, &s).unwrap();
+        assert!(
+            std::rc::Rc::ptr_eq(&a, &b),
+            "the second call is a cache hit"
+        );
+        assert_eq!(*a, Irregularity::generate(11, 250.0, &s).unwrap());
+        let high = IrregularitySettings {
+            level: IrregularityLevel::High,
+            ..s
+        };
+        let c = Irregularity::cached(11, 250.0, &high).unwrap();
+        assert_eq!(*c, Irregularity::generate(11, 250.0, &high).unwrap());
+        assert_ne!(*a, *c);
+        assert_ne!(*a, *Irregularity::cached(12, 250.0, &s).unwrap());
+        let bad = IrregularitySettings {
+            rail_correlation: 2.0,
+            ..s
+        };
+        assert!(Irregularity::cached(11, 250.0, &bad).is_err());
     }
 
     #[test]

@@ -72,20 +72,25 @@ pub fn deposit(
     } else {
         (hi.ceil() as usize).saturating_sub(1).min(n - 1)
     };
-    let weight = |i: usize| {
+    // Cumulative weight at the left edge of element i; the elements' weights are the
+    // differences of neighbouring edges, so each edge is evaluated once and the covered
+    // share telescopes to the two outer edges.
+    let edge = |i: usize| {
         let left = y0_mm + (i as f64 - 0.5) * dy_mm;
-        let u1 = (left - centre_mm) / h;
-        let u2 = (left + dy_mm - centre_mm) / h;
-        slice_weight(u1, u2)
+        cumulative_slice_weight((left - centre_mm) / h)
     };
-    let covered: f64 = (first..=last).map(weight).sum();
+    let g_first = edge(first);
+    let covered = edge(last + 1) - g_first;
     if covered.is_nan() || covered <= 0.0 {
         load[nearest(centre_mm)] += mass;
         return;
     }
     let scale = mass / covered;
+    let mut g_prev = g_first;
     for (i, slot) in load.iter_mut().enumerate().take(last + 1).skip(first) {
-        *slot += weight(i) * scale;
+        let g = edge(i + 1);
+        *slot += (g - g_prev) * scale;
+        g_prev = g;
     }
 }
 

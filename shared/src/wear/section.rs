@@ -261,7 +261,7 @@ pub fn run_section(
     // The rearmost wheelset starts at s = 0 of the irregularity.
     let s0 = input.vehicle.semi_bogie_spacing_m + input.vehicle.semi_wheelbase_m;
     let total_m = settings.transient_m + settings.distance_m;
-    let irr = Irregularity::generate(input.seed, total_m + 2.0 * s0 + 1.0, &settings.irregularity)?;
+    let irr = Irregularity::cached(input.seed, total_m + 2.0 * s0 + 1.0, &settings.irregularity)?;
     let mut model = VehicleModel::new(
         input.vehicle,
         input.track,
