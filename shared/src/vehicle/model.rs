@@ -706,6 +706,7 @@ impl<'a> VehicleModel<'a> {
 
         let flanges = [cs.left_flange, cs.right_flange];
         let treads = [cs.left, cs.right];
+        let mut q_treads = [0.0; 2];
         for side in 0..2 {
             // Side sign: −1 left, +1 right (lateral position of the wheel, y to the right).
             let sg = if side == 0 { -1.0 } else { 1.0 };
@@ -799,18 +800,29 @@ impl<'a> VehicleModel<'a> {
                 }
             }
             out.flange[2 * w + side] = fo;
-
+            q_treads[side] = (q_static - flange_vertical_n)
+                .max(self.settings.min_tread_load_share * q_static);
+        }
+        // The tread patch geometry of both wheels side by side: two independent chains of
+        // trigonometry, division and cube root that the processor overlaps.
+        let (sd2, cd2) = (
+            treads[0].contact_angle_rad.sin_cos(),
+            treads[1].contact_angle_rad.sin_cos(),
+        );
+        let sin_cos = [sd2, cd2];
+        let normals = [q_treads[0] / sin_cos[0].1, q_treads[1] / sin_cos[1].1];
+        let cbrts = [fast_cbrt(normals[0]), fast_cbrt(normals[1])];
+        // Divisions by V and r0 as products with their inverses (hot path).
+        let inv_vel = 1.0 / vel;
+        let inv_r0 = 1.0 / r0;
+        for side in 0..2 {
+            let sg = if side == 0 { -1.0 } else { 1.0 };
             // Tread contact.
             let tc = treads[side];
-            let q_tread =
-                (q_static - flange_vertical_n).max(self.settings.min_tread_load_share * q_static);
-            let delta = tc.contact_angle_rad;
-            let (sd, cd) = delta.sin_cos();
-            let normal = q_tread / cd;
-            // Divisions by V and r0 as products with their inverses (hot path).
-            let inv_vel = 1.0 / vel;
-            let inv_r0 = 1.0 / r0;
-            let cbrt = fast_cbrt(normal);
+            let q_tread = q_treads[side];
+            let (sd, cd) = sin_cos[side];
+            let normal = normals[side];
+            let cbrt = cbrts[side];
             let a_m = tc.a_mm_per_cbrt_n * cbrt * 1e-3;
             let b_m = tc.b_mm_per_cbrt_n * cbrt * 1e-3;
             let r = tc.rolling_radius_mm * 1e-3;
