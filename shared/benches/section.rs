@@ -1,8 +1,18 @@
 //! Wear load of one 500 m curve section (R = 600 m, 80 km/h, 60 mm cant, ERRI B176 low
 //! irregularity, Manchester benchmark vehicle 1 on new S1002/UIC60): the figure the
 //! mileage loop pays per section kind. Goal ≤ 22 ms (1000× the 22.5 s of travel).
-//! Also times the contact evaluation alone (table lookups + creep forces for the same
-//! number of steps) to show how the run splits between contact and integration.
+//! Also times the parts on their own to show how a run splits: the irregularity
+//! generation (cached per thread in `run_section`, so paid once per seed and length),
+//! the steady curving solve, the dynamics alone (contact evaluation + block assembly +
+//! implicit solve, no wear sampling) and the contact evaluation alone (table lookups +
+//! creep forces for the same number of steps). Wear sampling = full run − steady solve −
+//! dynamics; integrator (assembly + solve) ≈ dynamics − contact evaluation.
+//!
+//! Figures (R = 600 m, 15 900 steps of 1.5 ms, one core of the shared 2-core machine):
+//! before (main at 416cc5d): 64 ms from the steady solve, 48 ms early stop (founding
+//! session), 59 ms CPU re-measured today; the split was integrator ≈ 45 %, contact
+//! evaluation (lookup, Hertz cube roots, Kalker, saturation, hypot, tan) ≈ 35 %,
+//! irregularity generation ≈ 5 %, wear sampling ≈ 9 %.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
@@ -11,8 +21,10 @@ use wheelwear::contact::geometry::{TableSettings, TrackGeometry, build_table};
 use wheelwear::contact::hertz::Material;
 use wheelwear::contact::kalker::KalkerCoefficients;
 use wheelwear::profile::Profile;
+use wheelwear::track::irregularity::{Irregularity, IrregularitySettings};
 use wheelwear::track::section::{CurveDirection, Section};
 use wheelwear::track::settings::TrackDynamics;
+use wheelwear::vehicle::model::{DynamicsSettings, StepContacts, VehicleModel};
 use wheelwear::vehicle::params::VehicleParams;
 use wheelwear::wear::laws::EnergyLaw;
 use wheelwear::wear::section::{ProfileGrid, SectionInput, SectionRunSettings, run_section};
@@ -73,6 +85,101 @@ fn bench_section(c: &mut Criterion) {
     );
     let start = run.end_state.clone();
 
+    let irr_len = 560.0;
+    let irr = Irregularity::generate(1, irr_len, &IrregularitySettings::default())
+        .expect("default irregularity");
+    let model = || {
+        VehicleModel::new(
+            &vehicle,
+            &track,
+            &section,
+            [&table; 4],
+            &irr,
+            -300.0,
+            material.shear_modulus_pa(),
+            &DynamicsSettings::default(),
+        )
+        .expect("model")
+    };
+    let n_steps = steps as usize;
+    let steady = model().steady_state(None).expect("settles");
+    let dynamics_only = || {
+        let mut m = model();
+        let mut st = steady.clone();
+        let mut out = StepContacts::default();
+        let ds = m.speed_m_per_s() * m.time_step_s();
+        for k in 0..n_steps {
+            m.step(&mut st, 7.0 + ds * k as f64, &mut out);
+        }
+        st
+    };
+    // The contact evaluation of the same number of steps: 4 table lookups and 8 creep
+    // force evaluations per step.
+    let contact_only = || {
+        let mut acc = 0.0;
+        for k in 0..n_steps {
+            let shift = -5.0 + 1e-4 * (k % 1000) as f64;
+            for _ in 0..4 {
+                let st = table.lookup(black_box(shift));
+                for w in [st.left, st.right] {
+                    let n: f64 = 55e3;
+                    let cb = n.cbrt();
+                    let f = creep_forces(&CreepInput {
+                        normal_n: n,
+                        a_m: w.a_mm_per_cbrt_n * cb * 1e-3,
+                        b_m: w.b_mm_per_cbrt_n * cb * 1e-3,
+                        shear_modulus_pa: 80.8e9,
+                        coeffs: KalkerCoefficients {
+                            c11: w.c11,
+                            c22: w.c22,
+                            c23: w.c23,
+                            c33: w.c33,
+                        },
+                        xi: 1e-3,
+                        eta: 1e-3,
+                        phi_per_m: 0.05,
+                        friction: 0.3,
+                    });
+                    acc += f.fx_n;
+                }
+            }
+        }
+        acc
+    };
+
+    // The split in thread CPU time (best of 15): robust against the other engineers'
+    // compilations on this shared machine, which inflate criterion's wall times below.
+    let full = cpu_best_ms(15, || run_section(&input, &fixed, None).expect("runs"));
+    let cont = cpu_best_ms(15, || {
+        run_section(&input, &fixed, Some(&start)).expect("runs")
+    });
+    let gen_ms = cpu_best_ms(15, || {
+        Irregularity::generate(black_box(1), irr_len, &IrregularitySettings::default())
+    });
+    let steady_ms = cpu_best_ms(15, || model().steady_state(None).expect("settles"));
+    let dyn_ms = cpu_best_ms(15, dynamics_only);
+    let contact_ms = cpu_best_ms(15, contact_only);
+    println!("CPU time, best of 15 (goal: full run <= 22 ms):");
+    println!("  full run from the steady solve     {full:7.2} ms");
+    println!("  full run from a previous end state {cont:7.2} ms");
+    println!("  irregularity generation (uncached) {gen_ms:7.2} ms (cached across runs)");
+    println!("  steady curving solve               {steady_ms:7.2} ms");
+    println!(
+        "  dynamics only, {n_steps} steps        {dyn_ms:7.2} ms ({:.2} us/step)",
+        dyn_ms * 1e3 / n_steps as f64
+    );
+    println!(
+        "    of it contact evaluation ~       {contact_ms:7.2} ms (lookups, cube roots, Kalker, saturation)"
+    );
+    println!(
+        "    of it integrator ~               {:7.2} ms (forces, Jacobian assembly, block solve)",
+        dyn_ms - contact_ms
+    );
+    println!(
+        "  wear sampling ~                    {:7.2} ms (full − steady − dynamics)",
+        full - steady_ms - dyn_ms
+    );
+
     let mut g = c.benchmark_group("section_wear_load");
     g.sample_size(20);
     g.bench_function("r600_500m_fixed_from_steady_solve", |b| {
@@ -84,43 +191,42 @@ fn bench_section(c: &mut Criterion) {
     g.bench_function("r600_early_stop_from_previous_end_state", |b| {
         b.iter(|| run_section(black_box(&input), &early, Some(&start)).expect("runs"))
     });
-    // The contact evaluation of the same number of steps: 4 table lookups and 8 creep
-    // force evaluations per step.
-    let n_steps = steps as usize;
+    g.bench_function("irregularity_generate_560m_uncached", |b| {
+        b.iter(|| Irregularity::generate(black_box(1), irr_len, &IrregularitySettings::default()))
+    });
+    g.bench_function("steady_curving_solve", |b| {
+        b.iter(|| model().steady_state(None).expect("settles"))
+    });
+    g.bench_function("dynamics_only_same_steps", |b| b.iter(dynamics_only));
     g.bench_function("contact_evaluation_only_same_steps", |b| {
-        b.iter(|| {
-            let mut acc = 0.0;
-            for k in 0..n_steps {
-                let shift = -5.0 + 1e-4 * (k % 1000) as f64;
-                for _ in 0..4 {
-                    let st = table.lookup(black_box(shift));
-                    for w in [st.left, st.right] {
-                        let n: f64 = 55e3;
-                        let cb = n.cbrt();
-                        let f = creep_forces(&CreepInput {
-                            normal_n: n,
-                            a_m: w.a_mm_per_cbrt_n * cb * 1e-3,
-                            b_m: w.b_mm_per_cbrt_n * cb * 1e-3,
-                            shear_modulus_pa: 80.8e9,
-                            coeffs: KalkerCoefficients {
-                                c11: w.c11,
-                                c22: w.c22,
-                                c23: w.c23,
-                                c33: w.c33,
-                            },
-                            xi: 1e-3,
-                            eta: 1e-3,
-                            phi_per_m: 0.05,
-                            friction: 0.3,
-                        });
-                        acc += f.fx_n;
-                    }
-                }
-            }
-            acc
-        })
+        b.iter(contact_only)
     });
     g.finish();
+}
+
+/// Best thread CPU time of `n` calls, ms (`CLOCK_THREAD_CPUTIME_ID`, exact to the
+/// nanosecond; wall time where that clock cannot be read).
+fn cpu_best_ms<T>(n: usize, mut f: impl FnMut() -> T) -> f64 {
+    let cpu_ns = || -> Option<f64> {
+        let mut ts = libc::timespec {
+            tv_sec: 0,
+            tv_nsec: 0,
+        };
+        // SAFETY: `ts` is a valid, writable timespec for the call's duration.
+        let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
+        (rc == 0).then(|| ts.tv_sec as f64 * 1e9 + ts.tv_nsec as f64)
+    };
+    let mut best = f64::INFINITY;
+    for _ in 0..n {
+        let (c0, t0) = (cpu_ns(), std::time::Instant::now());
+        black_box(f());
+        let ms = match (c0, cpu_ns()) {
+            (Some(a), Some(b)) => (b - a) * 1e-6,
+            _ => t0.elapsed().as_secs_f64() * 1e3,
+        };
+        best = best.min(ms);
+    }
+    best
 }
 
 criterion_group!(benches, bench_section);

@@ -800,8 +800,8 @@ impl<'a> VehicleModel<'a> {
                 }
             }
             out.flange[2 * w + side] = fo;
-            q_treads[side] = (q_static - flange_vertical_n)
-                .max(self.settings.min_tread_load_share * q_static);
+            q_treads[side] =
+                (q_static - flange_vertical_n).max(self.settings.min_tread_load_share * q_static);
         }
         // The tread patch geometry of both wheels side by side: two independent chains of
         // trigonometry, division and cube root that the processor overlaps.
@@ -1151,6 +1151,7 @@ fn solve_block(
 /// Gaussian elimination with partial pivoting of a 5×5 system for three right-hand
 /// sides at once; `x` holds the right-hand sides on entry and the solutions on exit.
 #[inline]
+#[allow(clippy::needless_range_loop)] // row/column indices read as the algebra does
 fn lu_solve_5x3(m: &mut [[f64; 5]; 5], x: &mut [[f64; 3]; 5]) {
     let mut inv_pivot = [0.0; 5];
     for col in 0..5 {
