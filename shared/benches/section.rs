@@ -214,7 +214,7 @@ fn cpu_best_ms<T>(n: usize, mut f: impl FnMut() -> T) -> f64 {
         };
         // SAFETY: `ts` is a valid, writable timespec for the call's duration.
         let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
-        (rc == 0).then(|| ts.tv_sec as f64 * 1e9 + ts.tv_nsec as f64)
+        (rc == 0).then_some(ts.tv_sec as f64 * 1e9 + ts.tv_nsec as f64)
     };
     let mut best = f64::INFINITY;
     for _ in 0..n {

@@ -266,6 +266,8 @@ struct SlopeTable {
     first_shift_mm: f64,
     step_mm: f64,
     slopes: Vec<TableSlopes>,
+    /// Per sample and side (0 left, 1 right): tread contact angle δ, sin δ, cos δ.
+    tread_trig: Vec<[[f64; 3]; 2]>,
 }
 
 impl SlopeTable {
@@ -299,11 +301,46 @@ impl SlopeTable {
                 }
             })
             .collect();
+        let trig = |d: f64| {
+            let (sd, cd) = d.sin_cos();
+            [d, sd, cd]
+        };
+        let tread_trig = t
+            .states()
+            .iter()
+            .map(|s| {
+                [
+                    trig(s.left.contact_angle_rad),
+                    trig(s.right.contact_angle_rad),
+                ]
+            })
+            .collect();
         Self {
             first_shift_mm: t.first_shift_mm(),
             step_mm: h,
             slopes,
+            tread_trig,
         }
+    }
+
+    /// sin δ and cos δ of the tread contact angle `delta` that the table interpolated at
+    /// `shift_mm`, from the nearest sample's δ_k by the angle-sum formula with a short
+    /// Taylor series for the small difference e = δ − δ_k (exact to rounding for
+    /// |e| ≤ 0.05 rad: the first neglected terms are e⁹/9! and e¹⁰/10! < 1e-17); a larger
+    /// difference (a jump of the contact point between samples) takes `sin_cos`.
+    #[inline]
+    fn tread_sin_cos(&self, shift_mm: f64, side: usize, delta: f64) -> (f64, f64) {
+        let u = ((shift_mm - self.first_shift_mm) / self.step_mm).max(0.0);
+        let k = ((u + 0.5) as usize).min(self.tread_trig.len() - 1);
+        let [dk, sk, ck] = self.tread_trig[k][side];
+        let e = delta - dk;
+        if e.abs() > 0.05 || e.is_nan() {
+            return delta.sin_cos();
+        }
+        let e2 = e * e;
+        let se = e * (1.0 - e2 / 6.0 * (1.0 - e2 / 20.0 * (1.0 - e2 / 42.0)));
+        let ce = 1.0 - e2 / 2.0 * (1.0 - e2 / 12.0 * (1.0 - e2 / 30.0 * (1.0 - e2 / 56.0)));
+        (sk * ce + ck * se, ck * ce - sk * se)
     }
 
     /// The slopes of the interval holding `shift_mm` (end intervals beyond the table).
@@ -805,9 +842,10 @@ impl<'a> VehicleModel<'a> {
         }
         // The tread patch geometry of both wheels side by side: two independent chains of
         // trigonometry, division and cube root that the processor overlaps.
+        let trig = &self.slopes[self.slope_of[w]];
         let (sd2, cd2) = (
-            treads[0].contact_angle_rad.sin_cos(),
-            treads[1].contact_angle_rad.sin_cos(),
+            trig.tread_sin_cos(shift_mm, 0, treads[0].contact_angle_rad),
+            trig.tread_sin_cos(shift_mm, 1, treads[1].contact_angle_rad),
         );
         let sin_cos = [sd2, cd2];
         let normals = [q_treads[0] / sin_cos[0].1, q_treads[1] / sin_cos[1].1];
@@ -1336,6 +1374,34 @@ mod tests {
         assert_eq!(fast_cbrt(0.0), 0.0);
         assert!(fast_cbrt(f64::NAN).is_nan());
         assert_eq!(fast_cbrt(-8.0), -2.0);
+    }
+
+    #[test]
+    fn tread_sine_and_cosine_from_the_table_samples_match_the_library() {
+        let wheel = crate::profile::Profile::s1002();
+        let table = crate::contact::geometry::build_table(
+            &wheel,
+            &wheel,
+            &crate::profile::Profile::uic60(),
+            &Default::default(),
+            &Default::default(),
+            &Default::default(),
+        )
+        .unwrap();
+        let trig = SlopeTable::of(&table);
+        let mut shift = table.first_shift_mm() - 1.0;
+        while shift < table.last_shift_mm() + 1.0 {
+            let st = table.lookup(shift);
+            for (side, c) in [st.left, st.right].iter().enumerate() {
+                let (s, c2) = trig.tread_sin_cos(shift, side, c.contact_angle_rad);
+                let (s0, c0) = c.contact_angle_rad.sin_cos();
+                assert!(
+                    (s - s0).abs() < 1e-15 && (c2 - c0).abs() < 1e-15,
+                    "{shift} mm"
+                );
+            }
+            shift += 0.0137;
+        }
     }
 
     #[test]
