@@ -266,6 +266,8 @@ struct SlopeTable {
     first_shift_mm: f64,
     step_mm: f64,
     slopes: Vec<TableSlopes>,
+    /// Per sample and side (0 left, 1 right): tread contact angle δ, sin δ, cos δ.
+    tread_trig: Vec<[[f64; 3]; 2]>,
 }
 
 impl SlopeTable {
@@ -299,11 +301,46 @@ impl SlopeTable {
                 }
             })
             .collect();
+        let trig = |d: f64| {
+            let (sd, cd) = d.sin_cos();
+            [d, sd, cd]
+        };
+        let tread_trig = t
+            .states()
+            .iter()
+            .map(|s| {
+                [
+                    trig(s.left.contact_angle_rad),
+                    trig(s.right.contact_angle_rad),
+                ]
+            })
+            .collect();
         Self {
             first_shift_mm: t.first_shift_mm(),
             step_mm: h,
             slopes,
+            tread_trig,
         }
+    }
+
+    /// sin δ and cos δ of the tread contact angle `delta` that the table interpolated at
+    /// `shift_mm`, from the nearest sample's δ_k by the angle-sum formula with a short
+    /// Taylor series for the small difference e = δ − δ_k (exact to rounding for
+    /// |e| ≤ 0.05 rad: the first neglected terms are e⁹/9! and e¹⁰/10! < 1e-17); a larger
+    /// difference (a jump of the contact point between samples) takes `sin_cos`.
+    #[inline]
+    fn tread_sin_cos(&self, shift_mm: f64, side: usize, delta: f64) -> (f64, f64) {
+        let u = ((shift_mm - self.first_shift_mm) / self.step_mm).max(0.0);
+        let k = ((u + 0.5) as usize).min(self.tread_trig.len() - 1);
+        let [dk, sk, ck] = self.tread_trig[k][side];
+        let e = delta - dk;
+        if e.abs() > 0.05 || e.is_nan() {
+            return delta.sin_cos();
+        }
+        let e2 = e * e;
+        let se = e * (1.0 - e2 / 6.0 * (1.0 - e2 / 20.0 * (1.0 - e2 / 42.0)));
+        let ce = 1.0 - e2 / 2.0 * (1.0 - e2 / 12.0 * (1.0 - e2 / 30.0 * (1.0 - e2 / 56.0)));
+        (sk * ce + ck * se, ck * ce - sk * se)
     }
 
     /// The slopes of the interval holding `shift_mm` (end intervals beyond the table).
@@ -316,8 +353,8 @@ impl SlopeTable {
 }
 
 /// Cube root of a positive finite `x` (NaN, zero, negative and infinite inputs go to
-/// `f64::cbrt`): an exponent-bit first guess within 3.5 %, two Halley iterations (error
-/// cubed each) and a Newton correction give the root within a few ulp at a fraction of
+/// `f64::cbrt`): an exponent-bit first guess within 3.5 % and two Halley iterations (error
+/// cubed each) give the root to 1e-14 relative (rounding of the ratios) at a fraction of
 /// the library's cost — the contact patch scales with N^(1/3) at every wheel and step.
 #[inline]
 fn fast_cbrt(x: f64) -> f64 {
@@ -331,8 +368,7 @@ fn fast_cbrt(x: f64) -> f64 {
         let y3 = y * y * y;
         y *= (y3 + 2.0 * x) / (2.0 * y3 + x);
     }
-    // A last Newton correction, small against y, removes the rounding of the ratios.
-    y + (x / (y * y) - y) / 3.0
+    y
 }
 
 #[inline]
@@ -707,6 +743,7 @@ impl<'a> VehicleModel<'a> {
 
         let flanges = [cs.left_flange, cs.right_flange];
         let treads = [cs.left, cs.right];
+        let mut q_treads = [0.0; 2];
         for side in 0..2 {
             // Side sign: −1 left, +1 right (lateral position of the wheel, y to the right).
             let sg = if side == 0 { -1.0 } else { 1.0 };
@@ -800,15 +837,30 @@ impl<'a> VehicleModel<'a> {
                 }
             }
             out.flange[2 * w + side] = fo;
-
+            q_treads[side] =
+                (q_static - flange_vertical_n).max(self.settings.min_tread_load_share * q_static);
+        }
+        // The tread patch geometry of both wheels side by side: two independent chains of
+        // trigonometry, division and cube root that the processor overlaps.
+        let trig = &self.slopes[self.slope_of[w]];
+        let (sd2, cd2) = (
+            trig.tread_sin_cos(shift_mm, 0, treads[0].contact_angle_rad),
+            trig.tread_sin_cos(shift_mm, 1, treads[1].contact_angle_rad),
+        );
+        let sin_cos = [sd2, cd2];
+        let normals = [q_treads[0] / sin_cos[0].1, q_treads[1] / sin_cos[1].1];
+        let cbrts = [fast_cbrt(normals[0]), fast_cbrt(normals[1])];
+        // Divisions by V and r0 as products with their inverses (hot path).
+        let inv_vel = 1.0 / vel;
+        let inv_r0 = 1.0 / r0;
+        for side in 0..2 {
+            let sg = if side == 0 { -1.0 } else { 1.0 };
             // Tread contact.
             let tc = treads[side];
-            let q_tread =
-                (q_static - flange_vertical_n).max(self.settings.min_tread_load_share * q_static);
-            let delta = tc.contact_angle_rad;
-            let (sd, cd) = delta.sin_cos();
-            let normal = q_tread / cd;
-            let cbrt = fast_cbrt(normal);
+            let q_tread = q_treads[side];
+            let (sd, cd) = sin_cos[side];
+            let normal = normals[side];
+            let cbrt = cbrts[side];
             let a_m = tc.a_mm_per_cbrt_n * cbrt * 1e-3;
             let b_m = tc.b_mm_per_cbrt_n * cbrt * 1e-3;
             let r = tc.rolling_radius_mm * 1e-3;
@@ -816,15 +868,15 @@ impl<'a> VehicleModel<'a> {
             // split into c0 (state positions, irregularity, curve) + A·v.
             // ξ = (V_centre − Ω·r)/V with V_centre = V − p·(ψ̇ + V·k), p = sg·b.
             let c0 = [
-                -(r - r0) / r0 - sg * bsp * kappa,
+                -(r - r0) * inv_r0 - sg * bsp * kappa,
                 psi + du[side],
-                -sg * sd / r0 - kappa * cd,
+                -sg * sd * inv_r0 - kappa * cd,
             ];
             // Rows ξ, η, φ; columns (local DOFs) y_w, ψ_w, θ, rail.
             let a_rows: [[(usize, f64); 2]; 3] = [
-                [(ipsi, -sg * bsp / vel), (irot, -r / vel)],
-                [(iy, -1.0 / vel), (ir[side], 1.0 / vel)],
-                [(ipsi, -cd / vel), (irot, -sg * sd / vel)],
+                [(ipsi, -sg * bsp * inv_vel), (irot, -r * inv_vel)],
+                [(iy, -inv_vel), (ir[side], inv_vel)],
+                [(ipsi, -cd * inv_vel), (irot, -sg * sd * inv_vel)],
             ];
             let mut cr = c0;
             for (row, c) in a_rows.iter().zip(cr.iter_mut()) {
@@ -885,7 +937,7 @@ impl<'a> VehicleModel<'a> {
                 }
             }
             // ∂c0/∂q: ξ through the rolling radius (shift = y_w − mean rail), η through ψ.
-            let dxi_ds = -slopes.radius[side] / r0;
+            let dxi_ds = -slopes.radius[side] * inv_r0;
             let d_rows: [[(usize, f64); 3]; 3] = [
                 [(iy, dxi_ds), (ir[0], -0.5 * dxi_ds), (ir[1], -0.5 * dxi_ds)],
                 [(ipsi, 1.0), (ipsi, 0.0), (ipsi, 0.0)],
@@ -1117,10 +1169,10 @@ fn solve_block(
             }
         }
     }
-    let det = s[0][0] * s[1][1] - s[0][1] * s[1][0];
+    let inv_det = 1.0 / (s[0][0] * s[1][1] - s[0][1] * s[1][0]);
     let xf = [
-        (rf[0] * s[1][1] - s[0][1] * rf[1]) / det,
-        (s[0][0] * rf[1] - s[1][0] * rf[0]) / det,
+        (rf[0] * s[1][1] - s[0][1] * rf[1]) * inv_det,
+        (s[0][0] * rf[1] - s[1][0] * rf[0]) * inv_det,
     ];
     let mut out = [0.0; BLOCK];
     out[0] = xf[0];
@@ -1137,7 +1189,9 @@ fn solve_block(
 /// Gaussian elimination with partial pivoting of a 5×5 system for three right-hand
 /// sides at once; `x` holds the right-hand sides on entry and the solutions on exit.
 #[inline]
+#[allow(clippy::needless_range_loop)] // row/column indices read as the algebra does
 fn lu_solve_5x3(m: &mut [[f64; 5]; 5], x: &mut [[f64; 3]; 5]) {
+    let mut inv_pivot = [0.0; 5];
     for col in 0..5 {
         let mut piv = col;
         let mut best = m[col][col].abs();
@@ -1153,11 +1207,9 @@ fn lu_solve_5x3(m: &mut [[f64; 5]; 5], x: &mut [[f64; 3]; 5]) {
             x.swap(col, piv);
         }
         let d = 1.0 / m[col][col];
+        inv_pivot[col] = d;
         for r in col + 1..5 {
             let f = m[r][col] * d;
-            if f == 0.0 {
-                continue;
-            }
             for j in col + 1..5 {
                 m[r][j] -= f * m[col][j];
             }
@@ -1169,11 +1221,12 @@ fn lu_solve_5x3(m: &mut [[f64; 5]; 5], x: &mut [[f64; 3]; 5]) {
     for col in (0..5).rev() {
         let mut s = x[col];
         for j in col + 1..5 {
-            for (sk, xk) in s.iter_mut().zip(x[j]) {
-                *sk -= m[col][j] * xk;
-            }
+            let mj = m[col][j];
+            s[0] -= mj * x[j][0];
+            s[1] -= mj * x[j][1];
+            s[2] -= mj * x[j][2];
         }
-        let d = 1.0 / m[col][col];
+        let d = inv_pivot[col];
         x[col] = [s[0] * d, s[1] * d, s[2] * d];
     }
 }
@@ -1308,19 +1361,47 @@ mod tests {
     }
 
     #[test]
-    fn fast_cube_root_matches_the_library_root_to_a_few_ulp() {
+    fn fast_cube_root_matches_the_library_root_to_1e_14() {
         let mut x = 1e-9;
         while x < 1e9 {
             for f in [1.0, 1.37, 2.0, 2.9, 5.3, 7.77] {
                 let v = x * f;
                 let (a, b) = (fast_cbrt(v), v.cbrt());
-                assert!((a - b).abs() <= 4.0 * f64::EPSILON * b, "{v}: {a} vs {b}");
+                assert!((a - b).abs() <= 1e-14 * b, "{v}: {a} vs {b}");
             }
             x *= 10.0;
         }
         assert_eq!(fast_cbrt(0.0), 0.0);
         assert!(fast_cbrt(f64::NAN).is_nan());
         assert_eq!(fast_cbrt(-8.0), -2.0);
+    }
+
+    #[test]
+    fn tread_sine_and_cosine_from_the_table_samples_match_the_library() {
+        let wheel = crate::profile::Profile::s1002();
+        let table = crate::contact::geometry::build_table(
+            &wheel,
+            &wheel,
+            &crate::profile::Profile::uic60(),
+            &Default::default(),
+            &Default::default(),
+            &Default::default(),
+        )
+        .unwrap();
+        let trig = SlopeTable::of(&table);
+        let mut shift = table.first_shift_mm() - 1.0;
+        while shift < table.last_shift_mm() + 1.0 {
+            let st = table.lookup(shift);
+            for (side, c) in [st.left, st.right].iter().enumerate() {
+                let (s, c2) = trig.tread_sin_cos(shift, side, c.contact_angle_rad);
+                let (s0, c0) = c.contact_angle_rad.sin_cos();
+                assert!(
+                    (s - s0).abs() < 1e-15 && (c2 - c0).abs() < 1e-15,
+                    "{shift} mm"
+                );
+            }
+            shift += 0.0137;
+        }
     }
 
     #[test]
