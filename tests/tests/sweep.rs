@@ -152,6 +152,7 @@ fn hung_worker_job_is_reissued_after_the_lease_timeout() {
     // The coordinator kills the workers it spawned when it ends; make sure of it.
     let _ = Command::new("kill")
         .args(["-KILL", &stopped.to_string()])
+        .stderr(Stdio::null())
         .status();
     let m = multiplicity(&journal_records(&out));
     assert_eq!(m.len(), 36, "every job has a sample: {log}");
