@@ -8,11 +8,20 @@
 //! creep forces for the same number of steps). Wear sampling = full run − steady solve −
 //! dynamics; integrator (assembly + solve) ≈ dynamics − contact evaluation.
 //!
-//! Figures (R = 600 m, 15 900 steps of 1.5 ms, one core of the shared 2-core machine):
-//! before (main at 416cc5d): 64 ms from the steady solve, 48 ms early stop (founding
-//! session), 59 ms CPU re-measured today; the split was integrator ≈ 45 %, contact
-//! evaluation (lookup, Hertz cube roots, Kalker, saturation, hypot, tan) ≈ 35 %,
-//! irregularity generation ≈ 5 %, wear sampling ≈ 9 %.
+//! Figures (R = 600 m, 15 900 steps of 1.5 ms, one core of the shared 2-core machine,
+//! load 3–9 from other engineers' builds):
+//! - before (416cc5d): criterion 64 ms from the steady solve, 50 ms from a previous end
+//!   state; perf split: block assembly + dense 12×12 solve 32 %, force/Jacobian
+//!   evaluation 20 %, Hertz cube roots 8 %, creep forces + hypot 12 %, tan of the table
+//!   slopes 4 %, sin/cos 3 %, table lookup 3 %, irregularity generation 5 % and
+//!   interpolation 2 %, wear deposition 8 %.
+//! - after (Schur-complement block solve, slopes and tread sin/cos precomputed per
+//!   table, fast cube root, no hypot, cached irregularity, one-pass deposition): 26.6–27.3
+//!   ms thread CPU from the steady solve (1.47 µs per step of dynamics; contact ≈ 4.4
+//!   ms, integrator ≈ 19 ms, wear sampling ≈ 3.2 ms, steady solve 0.8 ms, irregularity
+//!   2.4 ms once per seed). Back to back under the same load (perf stat task-clock of a
+//!   table build + 20 runs): 968–1080 ms before, 628–735 ms after, ≈ 1.55×. The 22 ms
+//!   goal is not met.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
