@@ -422,12 +422,20 @@ fn run_stochastic(args: OptimizeArgs) -> Result<()> {
             "points of the search path (no sweep grid: pass --from-sweep)".to_string(),
         )
     };
+    // s* joins the candidates unless it is one of them (a grid point, or the path's end).
     let mut candidates = candidates;
-    candidates.push(RegionPoint {
-        stiffness_mn_per_m: result.optimum.stiffness_mn_per_m,
-        mean_km: result.optimum.mean_km,
-        deviation_km: result.optimum.deviation_km,
-    });
+    let o = result.optimum.stiffness_mn_per_m;
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * a.abs().max(b.abs());
+    if !candidates
+        .iter()
+        .any(|c| close(c.stiffness_mn_per_m[0], o[0]) && close(c.stiffness_mn_per_m[1], o[1]))
+    {
+        candidates.push(RegionPoint {
+            stiffness_mn_per_m: o,
+            mean_km: result.optimum.mean_km,
+            deviation_km: result.optimum.deviation_km,
+        });
+    }
     let region = region_eq23(&candidates, settings.epsilon, source_name);
     let file = OptimumFile {
         scenario_hash: plan.scenario_hash.clone(),

@@ -135,7 +135,11 @@ pub fn inputs_from_sweep(dir: &Path) -> Result<ReportInputs, ReportError> {
     let mut scenario_table = vec![
         (
             "grid (s_x × s_y)".into(),
-            format!("{} × {}", plan.s_x_n_per_m.len(), plan.s_y_n_per_m.len()),
+            if plan.rectangular_grid().is_empty() {
+                format!("none; {} explicit points", plan.points.len())
+            } else {
+                format!("{} × {}", plan.s_x_n_per_m.len(), plan.s_y_n_per_m.len())
+            },
         ),
         ("seeds per grid point".into(), plan.seeds.to_string()),
         (
