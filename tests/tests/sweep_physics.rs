@@ -60,6 +60,36 @@ fn physics_sweep_over_worker_processes_equals_in_process_realizations() {
         output::profiles_csv(&plan, &local)
     );
 
+    // Fig. 8: seed 0 at the snapshot point carries the profiles after every wear step
+    // (the physics realizer adds them); the report draws every k-th of them, m curves
+    // and m − 1 radius decrements.
+    let at = plan.snapshot_points[0];
+    let seq = local
+        .iter()
+        .find(|r| r.seed == plan.first_seed && r.stiffness == at)
+        .and_then(|r| r.outcome.as_ref().ok())
+        .unwrap();
+    let mut km: Vec<f64> = seq.snapshots.iter().map(|q| q.distance_km).collect();
+    km.sort_by(f64::total_cmp);
+    km.dedup();
+    assert!(
+        km.len() as u32 > seq.steps,
+        "new profile + one per step: {km:?}"
+    );
+    let m = wheelwear::report::selected_steps(km.len(), 11).len();
+    let fig8 = read(&dir.join("report"), "fig8_profiles.svg");
+    let curves = fig8
+        .split("<polyline")
+        .skip(1)
+        .filter(|e| {
+            e.split("points=\"")
+                .nth(1)
+                .and_then(|p| p.split('"').next())
+                .is_some_and(|p| p.split_whitespace().count() > 2)
+        })
+        .count();
+    assert_eq!(curves, 2 * m - 1, "{m} profiles drawn");
+
     // The fields hold real mileages: two grid points, two samples each, every one a
     // finite distance inside the cap, governed by one of the four permitted dimensions.
     let fields: serde_json::Value = serde_json::from_str(&read(&dir, files::FIELDS_JSON)).unwrap();
