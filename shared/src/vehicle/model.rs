@@ -237,6 +237,9 @@ pub struct VehicleModel<'a> {
     lateral_accel_m_per_s2: f64,
     torque_nm: [f64; 4],
     veh: VehicleParams,
+    /// Interval slopes of the distinct tables, and which one each wheelset uses.
+    slopes: Vec<SlopeTable>,
+    slope_of: [usize; 4],
     // Scratch of one step.
     force: [f64; N_DOF],
     k_blk: [[f64; BLOCK * BLOCK]; 2],
@@ -256,33 +259,116 @@ struct TableSlopes {
     gap: [f64; 2],
 }
 
-fn table_slopes(t: &WheelsetContactTable, shift_mm: f64) -> TableSlopes {
-    let s = t.states();
-    let u = ((shift_mm - t.first_shift_mm()) / t.step_mm()).max(0.0);
-    let k = (u as usize).min(s.len() - 2);
-    let (a, b) = (&s[k], &s[k + 1]);
-    let h = t.step_mm();
-    let d = |x: f64, y: f64| (y - x) / h;
-    TableSlopes {
-        radius: [
-            d(a.left.rolling_radius_mm, b.left.rolling_radius_mm),
-            d(a.right.rolling_radius_mm, b.right.rolling_radius_mm),
-        ],
-        tan_angle_per_mm: [
-            d(
-                a.left.contact_angle_rad.tan(),
-                b.left.contact_angle_rad.tan(),
-            ),
-            d(
-                a.right.contact_angle_rad.tan(),
-                b.right.contact_angle_rad.tan(),
-            ),
-        ],
-        gap: [
-            d(a.left_flange.gap_mm, b.left_flange.gap_mm),
-            d(a.right_flange.gap_mm, b.right_flange.gap_mm),
-        ],
+/// Slopes of every interval of a contact table (interval k between samples k and k+1),
+/// computed once per section run: the integrator reads one entry per wheelset and step
+/// instead of evaluating four tangents.
+struct SlopeTable {
+    first_shift_mm: f64,
+    step_mm: f64,
+    slopes: Vec<TableSlopes>,
+    /// Per sample and side (0 left, 1 right): tread contact angle δ, sin δ, cos δ.
+    tread_trig: Vec<[[f64; 3]; 2]>,
+}
+
+impl SlopeTable {
+    fn of(t: &WheelsetContactTable) -> Self {
+        let h = t.step_mm();
+        let d = |x: f64, y: f64| (y - x) / h;
+        let slopes = t
+            .states()
+            .windows(2)
+            .map(|w| {
+                let (a, b) = (&w[0], &w[1]);
+                TableSlopes {
+                    radius: [
+                        d(a.left.rolling_radius_mm, b.left.rolling_radius_mm),
+                        d(a.right.rolling_radius_mm, b.right.rolling_radius_mm),
+                    ],
+                    tan_angle_per_mm: [
+                        d(
+                            a.left.contact_angle_rad.tan(),
+                            b.left.contact_angle_rad.tan(),
+                        ),
+                        d(
+                            a.right.contact_angle_rad.tan(),
+                            b.right.contact_angle_rad.tan(),
+                        ),
+                    ],
+                    gap: [
+                        d(a.left_flange.gap_mm, b.left_flange.gap_mm),
+                        d(a.right_flange.gap_mm, b.right_flange.gap_mm),
+                    ],
+                }
+            })
+            .collect();
+        let trig = |d: f64| {
+            let (sd, cd) = d.sin_cos();
+            [d, sd, cd]
+        };
+        let tread_trig = t
+            .states()
+            .iter()
+            .map(|s| {
+                [
+                    trig(s.left.contact_angle_rad),
+                    trig(s.right.contact_angle_rad),
+                ]
+            })
+            .collect();
+        Self {
+            first_shift_mm: t.first_shift_mm(),
+            step_mm: h,
+            slopes,
+            tread_trig,
+        }
     }
+
+    /// sin δ and cos δ of the tread contact angle `delta` that the table interpolated at
+    /// `shift_mm`, from the nearest sample's δ_k by the angle-sum formula with a short
+    /// Taylor series for the small difference e = δ − δ_k (exact to rounding for
+    /// |e| ≤ 0.05 rad: the first neglected terms are e⁹/9! and e¹⁰/10! < 1e-17); a larger
+    /// difference (a jump of the contact point between samples) takes `sin_cos`.
+    #[inline]
+    fn tread_sin_cos(&self, shift_mm: f64, side: usize, delta: f64) -> (f64, f64) {
+        let u = ((shift_mm - self.first_shift_mm) / self.step_mm).max(0.0);
+        let k = ((u + 0.5) as usize).min(self.tread_trig.len() - 1);
+        let [dk, sk, ck] = self.tread_trig[k][side];
+        let e = delta - dk;
+        if e.abs() > 0.05 || e.is_nan() {
+            return delta.sin_cos();
+        }
+        let e2 = e * e;
+        let se = e * (1.0 - e2 / 6.0 * (1.0 - e2 / 20.0 * (1.0 - e2 / 42.0)));
+        let ce = 1.0 - e2 / 2.0 * (1.0 - e2 / 12.0 * (1.0 - e2 / 30.0 * (1.0 - e2 / 56.0)));
+        (sk * ce + ck * se, ck * ce - sk * se)
+    }
+
+    /// The slopes of the interval holding `shift_mm` (end intervals beyond the table).
+    #[inline]
+    fn at(&self, shift_mm: f64) -> TableSlopes {
+        let u = ((shift_mm - self.first_shift_mm) / self.step_mm).max(0.0);
+        let k = (u as usize).min(self.slopes.len() - 1);
+        self.slopes[k]
+    }
+}
+
+/// Cube root of a positive finite `x` (NaN, zero, negative and infinite inputs go to
+/// `f64::cbrt`): an exponent-bit first guess within 3.5 % and two Halley iterations (error
+/// cubed each) give the root to 1e-14 relative (rounding of the ratios) at a fraction of
+/// the library's cost — the contact patch scales with N^(1/3) at every wheel and step.
+#[inline]
+fn fast_cbrt(x: f64) -> f64 {
+    if !(x.is_normal() && x > 0.0) || x.is_infinite() {
+        return x.cbrt();
+    }
+    // Dividing the biased exponent (with the mantissa as its fraction) by three.
+    const BIAS_THIRD: u64 = 0x2A9F_7893_782D_A1CE;
+    let mut y = f64::from_bits(x.to_bits() / 3 + BIAS_THIRD);
+    for _ in 0..2 {
+        let y3 = y * y * y;
+        y *= (y3 + 2.0 * x) / (2.0 * y3 + x);
+    }
+    y
 }
 
 #[inline]
@@ -384,7 +470,20 @@ impl<'a> VehicleModel<'a> {
         } else {
             (q0, q0)
         };
+        let mut slopes: Vec<SlopeTable> = Vec::new();
+        let mut slope_of = [0; 4];
+        for (w, t) in tables.iter().enumerate() {
+            slope_of[w] = match tables[..w].iter().position(|u| std::ptr::eq(*u, *t)) {
+                Some(k) => slope_of[k],
+                None => {
+                    slopes.push(SlopeTable::of(t));
+                    slopes.len() - 1
+                }
+            };
+        }
         let mut model = Self {
+            slopes,
+            slope_of,
             tables,
             irregularity,
             track: *track,
@@ -630,7 +729,7 @@ impl<'a> VehicleModel<'a> {
         let shift_mm = shift_m * 1e3;
         let table = self.tables[w];
         let cs: WheelsetContactState = table.lookup(shift_mm);
-        let slopes = table_slopes(table, shift_mm);
+        let slopes = self.slopes[self.slope_of[w]].at(shift_mm);
         out.shift_m[w] = shift_m;
         out.yaw_rad[w] = st.q[ipsi];
         let psi = st.q[ipsi];
@@ -644,6 +743,7 @@ impl<'a> VehicleModel<'a> {
 
         let flanges = [cs.left_flange, cs.right_flange];
         let treads = [cs.left, cs.right];
+        let mut q_treads = [0.0; 2];
         for side in 0..2 {
             // Side sign: −1 left, +1 right (lateral position of the wheel, y to the right).
             let sg = if side == 0 { -1.0 } else { 1.0 };
@@ -722,7 +822,7 @@ impl<'a> VehicleModel<'a> {
                     // The nominal-spin share Ω0·(contact torque) is booked after the
                     // implicit solve, from the torque the step really applied.
                     self.power.drawbar_j += carrier;
-                    let cbrt = normal.cbrt();
+                    let cbrt = fast_cbrt(normal);
                     fo = FlangeOutput {
                         active: true,
                         contact: fl.contact,
@@ -737,15 +837,30 @@ impl<'a> VehicleModel<'a> {
                 }
             }
             out.flange[2 * w + side] = fo;
-
+            q_treads[side] =
+                (q_static - flange_vertical_n).max(self.settings.min_tread_load_share * q_static);
+        }
+        // The tread patch geometry of both wheels side by side: two independent chains of
+        // trigonometry, division and cube root that the processor overlaps.
+        let trig = &self.slopes[self.slope_of[w]];
+        let (sd2, cd2) = (
+            trig.tread_sin_cos(shift_mm, 0, treads[0].contact_angle_rad),
+            trig.tread_sin_cos(shift_mm, 1, treads[1].contact_angle_rad),
+        );
+        let sin_cos = [sd2, cd2];
+        let normals = [q_treads[0] / sin_cos[0].1, q_treads[1] / sin_cos[1].1];
+        let cbrts = [fast_cbrt(normals[0]), fast_cbrt(normals[1])];
+        // Divisions by V and r0 as products with their inverses (hot path).
+        let inv_vel = 1.0 / vel;
+        let inv_r0 = 1.0 / r0;
+        for side in 0..2 {
+            let sg = if side == 0 { -1.0 } else { 1.0 };
             // Tread contact.
             let tc = treads[side];
-            let q_tread =
-                (q_static - flange_vertical_n).max(self.settings.min_tread_load_share * q_static);
-            let delta = tc.contact_angle_rad;
-            let (sd, cd) = delta.sin_cos();
-            let normal = q_tread / cd;
-            let cbrt = normal.cbrt();
+            let q_tread = q_treads[side];
+            let (sd, cd) = sin_cos[side];
+            let normal = normals[side];
+            let cbrt = cbrts[side];
             let a_m = tc.a_mm_per_cbrt_n * cbrt * 1e-3;
             let b_m = tc.b_mm_per_cbrt_n * cbrt * 1e-3;
             let r = tc.rolling_radius_mm * 1e-3;
@@ -753,15 +868,15 @@ impl<'a> VehicleModel<'a> {
             // split into c0 (state positions, irregularity, curve) + A·v.
             // ξ = (V_centre − Ω·r)/V with V_centre = V − p·(ψ̇ + V·k), p = sg·b.
             let c0 = [
-                -(r - r0) / r0 - sg * bsp * kappa,
+                -(r - r0) * inv_r0 - sg * bsp * kappa,
                 psi + du[side],
-                -sg * sd / r0 - kappa * cd,
+                -sg * sd * inv_r0 - kappa * cd,
             ];
             // Rows ξ, η, φ; columns (local DOFs) y_w, ψ_w, θ, rail.
             let a_rows: [[(usize, f64); 2]; 3] = [
-                [(ipsi, -sg * bsp / vel), (irot, -r / vel)],
-                [(iy, -1.0 / vel), (ir[side], 1.0 / vel)],
-                [(ipsi, -cd / vel), (irot, -sg * sd / vel)],
+                [(ipsi, -sg * bsp * inv_vel), (irot, -r * inv_vel)],
+                [(iy, -inv_vel), (ir[side], inv_vel)],
+                [(ipsi, -cd * inv_vel), (irot, -sg * sd * inv_vel)],
             ];
             let mut cr = c0;
             for (row, c) in a_rows.iter().zip(cr.iter_mut()) {
@@ -822,7 +937,7 @@ impl<'a> VehicleModel<'a> {
                 }
             }
             // ∂c0/∂q: ξ through the rolling radius (shift = y_w − mean rail), η through ψ.
-            let dxi_ds = -slopes.radius[side] / r0;
+            let dxi_ds = -slopes.radius[side] * inv_r0;
             let d_rows: [[(usize, f64); 3]; 3] = [
                 [(iy, dxi_ds), (ir[0], -0.5 * dxi_ds), (ir[1], -0.5 * dxi_ds)],
                 [(ipsi, 1.0), (ipsi, 0.0), (ipsi, 0.0)],
@@ -893,20 +1008,15 @@ impl<'a> VehicleModel<'a> {
         self.evaluate(st, s_m, out);
         let v_old = st.v;
         for (b, &o) in BLOCK_START.iter().enumerate() {
-            let mut m = [0.0; BLOCK * BLOCK];
-            let mut rhs = [0.0; BLOCK];
-            for i in 0..BLOCK {
-                let mut kv = 0.0;
-                for j in 0..BLOCK {
-                    let kij = self.k_blk[b][i * BLOCK + j];
-                    m[i * BLOCK + j] = dt * self.c_blk[b][i * BLOCK + j] + dt * dt * kij;
-                    kv += kij * st.v[o + j];
-                }
-                m[i * BLOCK + i] += self.mass[o + i];
-                rhs[i] = dt * (self.force[o + i] - dt * kv);
-            }
-            solve_in_place(&mut m, &mut rhs);
-            for (i, dv) in rhs.iter().enumerate() {
+            let dv = solve_block(
+                &self.k_blk[b],
+                &self.c_blk[b],
+                block_of(&self.mass, o),
+                block_of(&self.force, o),
+                block_of(&st.v, o),
+                dt,
+            );
+            for (i, dv) in dv.iter().enumerate() {
                 st.v[o + i] += dv;
                 st.q[o + i] += dt * st.v[o + i];
             }
@@ -995,8 +1105,135 @@ fn is_spin_dof(i: usize) -> bool {
     SPIN_DOFS.contains(&i)
 }
 
-/// Gaussian elimination with partial pivoting on a dense BLOCK×BLOCK system; the
-/// matrix M + dt·C + dt²·K is diagonally dominated by the masses, so pivots stay large.
+/// The BLOCK entries of a bogie block starting at global DOF `o`.
+#[inline]
+fn block_of(x: &[f64; N_DOF], o: usize) -> &[f64; BLOCK] {
+    x[o..o + BLOCK]
+        .try_into()
+        .unwrap_or_else(|_| unreachable!("bogie blocks lie inside the state"))
+}
+
+/// Local indices (within a bogie block) of wheelset group g: the wheelset's lateral, yaw
+/// and spin DOFs, then its left and right rail masses. The frame is local 0 and 1.
+const GROUP: [[usize; 5]; 2] = [[2, 3, 4, 8, 9], [5, 6, 7, 10, 11]];
+
+/// Solves one bogie block's linearly implicit Euler step
+/// (M + dt·C + dt²·K)·Δv = dt·(F − dt·K·v) for Δv.
+///
+/// The block is an arrowhead: the two wheelset groups (wheelset + its two rail masses,
+/// 5 DOF each) couple to the frame (2 DOF) through the primary suspension but never to
+/// each other (`bogie_block_couples_its_wheelset_groups_only_through_the_frame` checks
+/// this). Eliminating each group onto the frame (Schur complement) costs two 5×5
+/// factorisations and a 2×2 solve instead of a dense 12×12 elimination, with the same
+/// result to rounding.
+fn solve_block(
+    k: &[f64; BLOCK * BLOCK],
+    c: &[f64; BLOCK * BLOCK],
+    mass: &[f64; BLOCK],
+    force: &[f64; BLOCK],
+    v: &[f64; BLOCK],
+    dt: f64,
+) -> [f64; BLOCK] {
+    let dt2 = dt * dt;
+    let a = |i: usize, j: usize| {
+        let x = dt * c[i * BLOCK + j] + dt2 * k[i * BLOCK + j];
+        if i == j { x + mass[i] } else { x }
+    };
+    let mut rhs = [0.0; BLOCK];
+    for (i, r) in rhs.iter_mut().enumerate() {
+        let row = &k[i * BLOCK..(i + 1) * BLOCK];
+        let kv: f64 = row.iter().zip(v).map(|(kij, vj)| kij * vj).sum();
+        *r = dt * (force[i] - dt * kv);
+    }
+    // Schur complement on the frame: S = A_ff − Σ_g A_fg·A_gg⁻¹·A_gf.
+    let mut s = [[a(0, 0), a(0, 1)], [a(1, 0), a(1, 1)]];
+    let mut rf = [rhs[0], rhs[1]];
+    // Per group: columns A_gg⁻¹·[A_gf(:,0), A_gf(:,1), b_g].
+    let mut sol = [[[0.0; 3]; 5]; 2];
+    for (g, idx) in GROUP.iter().enumerate() {
+        let mut m = [[0.0; 5]; 5];
+        let x = &mut sol[g];
+        for r in 0..5 {
+            for cc in 0..5 {
+                m[r][cc] = a(idx[r], idx[cc]);
+            }
+            x[r] = [a(idx[r], 0), a(idx[r], 1), rhs[idx[r]]];
+        }
+        lu_solve_5x3(&mut m, x);
+        for fi in 0..2 {
+            for r in 0..5 {
+                let afg = a(fi, idx[r]);
+                s[fi][0] -= afg * x[r][0];
+                s[fi][1] -= afg * x[r][1];
+                rf[fi] -= afg * x[r][2];
+            }
+        }
+    }
+    let inv_det = 1.0 / (s[0][0] * s[1][1] - s[0][1] * s[1][0]);
+    let xf = [
+        (rf[0] * s[1][1] - s[0][1] * rf[1]) * inv_det,
+        (s[0][0] * rf[1] - s[1][0] * rf[0]) * inv_det,
+    ];
+    let mut out = [0.0; BLOCK];
+    out[0] = xf[0];
+    out[1] = xf[1];
+    for (g, idx) in GROUP.iter().enumerate() {
+        for r in 0..5 {
+            let x = &sol[g][r];
+            out[idx[r]] = x[2] - x[0] * xf[0] - x[1] * xf[1];
+        }
+    }
+    out
+}
+
+/// Gaussian elimination with partial pivoting of a 5×5 system for three right-hand
+/// sides at once; `x` holds the right-hand sides on entry and the solutions on exit.
+#[inline]
+#[allow(clippy::needless_range_loop)] // row/column indices read as the algebra does
+fn lu_solve_5x3(m: &mut [[f64; 5]; 5], x: &mut [[f64; 3]; 5]) {
+    let mut inv_pivot = [0.0; 5];
+    for col in 0..5 {
+        let mut piv = col;
+        let mut best = m[col][col].abs();
+        for r in col + 1..5 {
+            let v = m[r][col].abs();
+            if v > best {
+                best = v;
+                piv = r;
+            }
+        }
+        if piv != col {
+            m.swap(col, piv);
+            x.swap(col, piv);
+        }
+        let d = 1.0 / m[col][col];
+        inv_pivot[col] = d;
+        for r in col + 1..5 {
+            let f = m[r][col] * d;
+            for j in col + 1..5 {
+                m[r][j] -= f * m[col][j];
+            }
+            for j in 0..3 {
+                x[r][j] -= f * x[col][j];
+            }
+        }
+    }
+    for col in (0..5).rev() {
+        let mut s = x[col];
+        for j in col + 1..5 {
+            let mj = m[col][j];
+            s[0] -= mj * x[j][0];
+            s[1] -= mj * x[j][1];
+            s[2] -= mj * x[j][2];
+        }
+        let d = inv_pivot[col];
+        x[col] = [s[0] * d, s[1] * d, s[2] * d];
+    }
+}
+
+/// Gaussian elimination with partial pivoting on a dense BLOCK×BLOCK system: the
+/// reference the structured [`solve_block`] is tested against.
+#[cfg(test)]
 fn solve_in_place(m: &mut [f64; BLOCK * BLOCK], b: &mut [f64; BLOCK]) {
     for col in 0..BLOCK {
         let mut piv = col;
@@ -1124,6 +1361,50 @@ mod tests {
     }
 
     #[test]
+    fn fast_cube_root_matches_the_library_root_to_1e_14() {
+        let mut x = 1e-9;
+        while x < 1e9 {
+            for f in [1.0, 1.37, 2.0, 2.9, 5.3, 7.77] {
+                let v = x * f;
+                let (a, b) = (fast_cbrt(v), v.cbrt());
+                assert!((a - b).abs() <= 1e-14 * b, "{v}: {a} vs {b}");
+            }
+            x *= 10.0;
+        }
+        assert_eq!(fast_cbrt(0.0), 0.0);
+        assert!(fast_cbrt(f64::NAN).is_nan());
+        assert_eq!(fast_cbrt(-8.0), -2.0);
+    }
+
+    #[test]
+    fn tread_sine_and_cosine_from_the_table_samples_match_the_library() {
+        let wheel = crate::profile::Profile::s1002();
+        let table = crate::contact::geometry::build_table(
+            &wheel,
+            &wheel,
+            &crate::profile::Profile::uic60(),
+            &Default::default(),
+            &Default::default(),
+            &Default::default(),
+        )
+        .unwrap();
+        let trig = SlopeTable::of(&table);
+        let mut shift = table.first_shift_mm() - 1.0;
+        while shift < table.last_shift_mm() + 1.0 {
+            let st = table.lookup(shift);
+            for (side, c) in [st.left, st.right].iter().enumerate() {
+                let (s, c2) = trig.tread_sin_cos(shift, side, c.contact_angle_rad);
+                let (s0, c0) = c.contact_angle_rad.sin_cos();
+                assert!(
+                    (s - s0).abs() < 1e-15 && (c2 - c0).abs() < 1e-15,
+                    "{shift} mm"
+                );
+            }
+            shift += 0.0137;
+        }
+    }
+
+    #[test]
     fn dof_tables_match_the_index_functions() {
         let lat: Vec<usize> = [0, bogie_dof(0), bogie_dof(1)]
             .into_iter()
@@ -1134,6 +1415,101 @@ mod tests {
         assert_eq!(sorted, LATERAL_BODY_DOFS.to_vec());
         let spin: Vec<usize> = (0..4).map(|w| wheelset_dof(w) + 2).collect();
         assert_eq!(spin, SPIN_DOFS.to_vec());
+    }
+
+    /// A flanging state on an irregular tight curve: every kind of coupling active.
+    fn flanging_model_state<'a>(
+        table: &'a WheelsetContactTable,
+        irr: &'a Irregularity,
+        section: &'a Section,
+    ) -> (VehicleModel<'a>, VehicleState) {
+        let mut m = model_on(table, irr, section);
+        let mut st = m.geometric_state();
+        let mut out = StepContacts::default();
+        let mut s = 0.0;
+        for _ in 0..3000 {
+            m.step(&mut st, s, &mut out);
+            s += m.speed_m_per_s() * m.time_step_s();
+        }
+        assert!(
+            out.flange.iter().any(|f| f.active),
+            "the test state must have flange contact"
+        );
+        (m, st)
+    }
+
+    fn tight_curve() -> Section {
+        Section {
+            length_m: 500.0,
+            radius_m: Some(250.0),
+            direction: CurveDirection::Right,
+            cant_mm: 0.0,
+            speed_kmh: 70.0,
+        }
+    }
+
+    #[test]
+    fn bogie_block_couples_its_wheelset_groups_only_through_the_frame() {
+        let table = fixtures::coned_table(0.05);
+        let irr = Irregularity::generate(3, 600.0, &Default::default()).unwrap();
+        let section = tight_curve();
+        let (mut m, st) = flanging_model_state(&table, &irr, &section);
+        let mut out = StepContacts::default();
+        m.evaluate(&st, 70.0, &mut out);
+        for b in 0..2 {
+            for &i in &GROUP[0] {
+                for &j in &GROUP[1] {
+                    for mat in [&m.k_blk[b], &m.c_blk[b]] {
+                        assert_eq!(mat[i * BLOCK + j], 0.0, "block {b} ({i}, {j})");
+                        assert_eq!(mat[j * BLOCK + i], 0.0, "block {b} ({j}, {i})");
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn structured_block_solve_equals_dense_elimination() {
+        let table = fixtures::coned_table(0.05);
+        let irr = Irregularity::generate(3, 600.0, &Default::default()).unwrap();
+        let section = tight_curve();
+        let (mut m, st) = flanging_model_state(&table, &irr, &section);
+        let mut out = StepContacts::default();
+        m.evaluate(&st, 70.0, &mut out);
+        let dt = m.time_step_s();
+        for (b, &o) in BLOCK_START.iter().enumerate() {
+            let fast = solve_block(
+                &m.k_blk[b],
+                &m.c_blk[b],
+                block_of(&m.mass, o),
+                block_of(&m.force, o),
+                block_of(&st.v, o),
+                dt,
+            );
+            let mut dense = [0.0; BLOCK * BLOCK];
+            let mut rhs = [0.0; BLOCK];
+            for i in 0..BLOCK {
+                let mut kv = 0.0;
+                for j in 0..BLOCK {
+                    let kij = m.k_blk[b][i * BLOCK + j];
+                    dense[i * BLOCK + j] = dt * m.c_blk[b][i * BLOCK + j] + dt * dt * kij;
+                    kv += kij * st.v[o + j];
+                }
+                dense[i * BLOCK + i] += m.mass[o + i];
+                rhs[i] = dt * (m.force[o + i] - dt * kv);
+            }
+            solve_in_place(&mut dense, &mut rhs);
+            let scale = rhs.iter().fold(0.0f64, |acc, x| acc.max(x.abs()));
+            assert!(scale > 0.0);
+            for i in 0..BLOCK {
+                assert!(
+                    (fast[i] - rhs[i]).abs() <= 1e-10 * scale,
+                    "block {b} dof {i}: {} vs {}",
+                    fast[i],
+                    rhs[i]
+                );
+            }
+        }
     }
 
     #[test]
