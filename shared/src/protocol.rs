@@ -197,7 +197,8 @@ pub struct Sample {
     pub exhausted: bool,
     /// Wear steps taken.
     pub steps: u32,
-    /// Profile snapshots (only for snapshot grid points).
+    /// Profile snapshots (only for snapshot grid points): the snapshot distances, then,
+    /// for the physics realizer's first seed, every wear step's profiles (`sweep::physics`).
     pub snapshots: Vec<ProfileSnapshot>,
 }
 

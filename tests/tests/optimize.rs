@@ -192,3 +192,24 @@ fn optimize_from_a_sweep_starts_at_its_best_point_and_reuses_its_samples() {
     assert!(!ok);
     assert!(stderr.contains("another scenario"), "{stderr}");
 }
+
+#[test]
+fn optimize_line_mode_still_runs_eq11_on_the_line() {
+    // One wear-to-exhaustion run on the built-in regional line, then the evaluation
+    // budget ends the deterministic search: the CLI of `optimize --line` is unchanged.
+    let (ok, stdout, stderr) =
+        run_wheelwear(&["optimize", "--line", "--max-evaluations", "1", "--json"]);
+    assert!(ok, "{stderr}");
+    let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    assert_eq!(v["stop"], "evaluation_budget");
+    assert_eq!(v["evaluations"], 1);
+    let m = v["mileage_km"].as_f64().unwrap();
+    assert!(m > 0.0 && m.is_finite(), "{m}");
+}
+
+#[test]
+fn optimize_without_out_or_line_says_what_it_needs() {
+    let (ok, _, stderr) = run_wheelwear(&["optimize", "trivial"]);
+    assert!(!ok);
+    assert!(stderr.contains("--out DIR"), "{stderr}");
+}
