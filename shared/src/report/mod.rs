@@ -356,6 +356,12 @@ pub fn write_report(dir: &Path, inputs: &ReportInputs) -> Result<ReportFiles, Re
             Ok(Err(e)) => return Err(e),
             Err(reason) => FigureOutcome::NotAvailable(reason.to_owned()),
         };
+        if let FigureOutcome::NotAvailable(_) = outcome {
+            // A figure of an earlier report of this directory would contradict index.html.
+            for ext in ["svg", "png"] {
+                let _ = std::fs::remove_file(dir.join(format!("{stem}.{ext}")));
+            }
+        }
         figures.push(FigureStatus {
             stem: stem.to_owned(),
             title: title.to_owned(),
@@ -529,6 +535,20 @@ mod tests {
         // The profile band of 6 realizations: 2·6 + 1 data curves.
         let band = std::fs::read_to_string(dir.join("fig9_band.svg")).expect("band svg");
         assert_eq!(data_polylines(&parse_xml(&band).expect("xml")), 13);
+    }
+
+    #[test]
+    fn a_figure_no_longer_available_leaves_no_stale_file_behind() {
+        let dir = scratch("stale");
+        let mut inputs = full_inputs();
+        inputs.deviation_field = sample::sample_field(None).into();
+        write_report(&dir, &inputs).expect("first report");
+        assert!(dir.join("fig10_deviation.png").exists());
+        inputs.deviation_field = Input::Missing("gone".to_owned());
+        write_report(&dir, &inputs).expect("second report");
+        assert!(!dir.join("fig10_deviation.png").exists());
+        assert!(!dir.join("fig10_deviation.svg").exists());
+        assert!(dir.join("fig10_mean.png").exists());
     }
 
     #[test]
