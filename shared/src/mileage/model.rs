@@ -1,5 +1,6 @@
 //! The dynamics behind [`SectionWearModel`]: contact tables of the current profiles
-//! (built once per wear step, shared between wheelsets whose profiles are equal), then
+//! (built when a load is first computed with them, shared between wheelsets whose
+//! profiles are equal), then
 //! one run of the vehicle–track model per section kind and direction
 //! ([`crate::wear::section::run_section`]), mapped onto the vehicle's wheels.
 
@@ -65,9 +66,15 @@ pub struct DynamicsWearModel {
     law: Box<dyn WearLaw>,
     shear_modulus_pa: f64,
     grid: Option<ProfileGrid>,
-    /// Tables in running order for the forward and reversed vehicle.
-    forward: Vec<WheelsetContactTable>,
-    reversed: Vec<WheelsetContactTable>,
+    /// The current profiles (vehicle order); tables are built from them lazily, on the
+    /// first load of each orientation that is actually computed.
+    wheels: Vec<Profile>,
+    /// Tables built for the current profiles, with the (left, right) vehicle wheels of
+    /// each; equal profile pairs share one table.
+    tables: Vec<((usize, usize), WheelsetContactTable)>,
+    /// Indices into `tables` in running order for the forward and reversed vehicle.
+    forward: Option<[usize; 4]>,
+    reversed: Option<[usize; 4]>,
     seeds: BTreeMap<(SectionKind, Orientation), u64>,
     default_seed: u64,
     ends: BTreeMap<(SectionKind, Orientation), VehicleState>,
@@ -100,8 +107,10 @@ impl DynamicsWearModel {
             law,
             shear_modulus_pa,
             grid: None,
-            forward: Vec::new(),
-            reversed: Vec::new(),
+            wheels: Vec::new(),
+            tables: Vec::new(),
+            forward: None,
+            reversed: None,
             seeds,
             default_seed,
             ends: BTreeMap::new(),
@@ -109,6 +118,54 @@ impl DynamicsWearModel {
             tables_built: 0,
             sampled_m: 0.0,
         })
+    }
+}
+
+impl DynamicsWearModel {
+    /// The tables of `orientation` in running order, built now if the current profiles
+    /// have none yet. Forward wheelset w = vehicle wheels (2w, 2w+1); the reversed
+    /// running wheelset w' is the vehicle's wheelset 3 − w' with its wheels swapped.
+    fn tables_for(&mut self, orientation: Orientation) -> Result<[usize; 4], MileageError> {
+        let have = match orientation {
+            Orientation::Forward => self.forward,
+            Orientation::Reversed => self.reversed,
+        };
+        if let Some(ix) = have {
+            return Ok(ix);
+        }
+        let mut ix = [0; 4];
+        for (w, slot) in ix.iter_mut().enumerate() {
+            let (l, r) = match orientation {
+                Orientation::Forward => (2 * w, 2 * w + 1),
+                Orientation::Reversed => (2 * (3 - w) + 1, 2 * (3 - w)),
+            };
+            let wheels = &self.wheels;
+            let same = self.tables.iter().position(|((bl, br), _)| {
+                wheels[*bl].z_mm() == wheels[l].z_mm() && wheels[*br].z_mm() == wheels[r].z_mm()
+            });
+            *slot = match same {
+                Some(k) => k,
+                None => {
+                    let t = build_table(
+                        &self.wheels[l],
+                        &self.wheels[r],
+                        &self.rail,
+                        &self.settings.track_geometry,
+                        &self.settings.material,
+                        &self.settings.table,
+                    )
+                    .map_err(|e| MileageError::Model(format!("contact table: {e}")))?;
+                    self.tables_built += 1;
+                    self.tables.push(((l, r), t));
+                    self.tables.len() - 1
+                }
+            };
+        }
+        match orientation {
+            Orientation::Forward => self.forward = Some(ix),
+            Orientation::Reversed => self.reversed = Some(ix),
+        }
+        Ok(ix)
     }
 }
 
@@ -121,37 +178,11 @@ impl SectionWearModel for DynamicsWearModel {
             )));
         }
         self.grid = Some(ProfileGrid::of(&wheels[0]));
-        // Pairs (left, right) to build: forward wheelset w = (2w, 2w+1); reversed running
-        // wheelset w' is the vehicle's wheelset 3 − w' with its wheels swapped.
-        let mut pairs: Vec<(usize, usize)> = (0..4).map(|w| (2 * w, 2 * w + 1)).collect();
-        pairs.extend((0..4).map(|w| (2 * (3 - w) + 1, 2 * (3 - w))));
-        let mut built: Vec<((usize, usize), usize)> = Vec::new();
-        let mut tables: Vec<WheelsetContactTable> = Vec::with_capacity(8);
-        for &(l, r) in &pairs {
-            let same = built.iter().find(|((bl, br), _)| {
-                wheels[*bl].z_mm() == wheels[l].z_mm() && wheels[*br].z_mm() == wheels[r].z_mm()
-            });
-            let t = match same {
-                Some((_, k)) => tables[*k].clone(),
-                None => {
-                    let t = build_table(
-                        &wheels[l],
-                        &wheels[r],
-                        &self.rail,
-                        &self.settings.track_geometry,
-                        &self.settings.material,
-                        &self.settings.table,
-                    )
-                    .map_err(|e| MileageError::Model(format!("contact table: {e}")))?;
-                    self.tables_built += 1;
-                    t
-                }
-            };
-            built.push(((l, r), tables.len()));
-            tables.push(t);
-        }
-        self.reversed = tables.split_off(4);
-        self.forward = tables;
+        // Contact tables (~5 ms each) wait for the first load that is really computed.
+        self.wheels = wheels.to_vec();
+        self.tables.clear();
+        self.forward = None;
+        self.reversed = None;
         Ok(())
     }
 
@@ -165,16 +196,14 @@ impl SectionWearModel for DynamicsWearModel {
                 "wear load requested before the profiles were set".into(),
             ));
         };
-        let tables = match orientation {
-            Orientation::Forward => &self.forward,
-            Orientation::Reversed => &self.reversed,
-        };
+        let ix = self.tables_for(orientation)?;
+        let tables = ix.map(|k| &self.tables[k].1);
         let section = kind.section(self.settings.section.distance_m);
         let key = (*kind, orientation);
         let seed = self.seeds.get(&key).copied().unwrap_or(self.default_seed);
         let input = SectionInput {
             section: &section,
-            tables: [&tables[0], &tables[1], &tables[2], &tables[3]],
+            tables,
             vehicle: &self.vehicle,
             track: &self.settings.track,
             wear_law: self.law.as_ref(),

@@ -56,9 +56,11 @@ pub struct MileageSettings {
     /// element radius r_i = r0 + z_i (eq 9).
     pub nominal_radius_mm: f64,
     /// A section kind's wear loads are reused while no wheel's profile has moved by more
-    /// than this since they were computed, mm (default 0.02; 0 recomputes every step,
-    /// the naive loop). Larger saves dynamics runs, at the price of a lag in how the
-    /// loads follow the profiles.
+    /// than this since they were computed, mm (default 0.1: published wear loops hold
+    /// the wear distribution fixed over ~0.1 mm of maximum wear depth per profile update,
+    /// e.g. Jendel, Wear 253 (2002) 89–99; physics.md §8). 0 recomputes every step, the
+    /// naive loop. Larger saves dynamics runs, at the price of a lag in how the loads
+    /// follow the profiles (`reusing_wear_loads_moves_the_mileage_by_less_than_2_percent`).
     pub reuse_tolerance_mm: f64,
     /// Keep running after M is found until every condition is exhausted (μ1..μ4 all
     /// defined) or the cap is hit. Default false: stop at M (the others stay `None`).
@@ -80,7 +82,7 @@ impl Default for MileageSettings {
             distance_cap_km: 2.0e6,
             density_kg_per_m3: WHEEL_STEEL_DENSITY_KG_PER_M3,
             nominal_radius_mm: 460.0,
-            reuse_tolerance_mm: 0.02,
+            reuse_tolerance_mm: 0.1,
             all_conditions: false,
             keep_profiles: false,
             snapshot_km: Vec::new(),

@@ -6,12 +6,13 @@
 //! - Sh = F(flange tip) − F(datum). Tread wear lowers F(datum), so Sh grows.
 //! - Sd = y of the flange flank where F = F(datum) + 10 mm, minus y of the flange back.
 //! - qR = lateral distance between that Sd point and the flank point 2 mm below the tip.
-//! - Hollow: the largest rise of the wheel radius towards the field side anywhere
-//!   between the flange tip and the field edge, i.e. the depth of the lowest point of
-//!   the tread below the highest point on its field side (the top of the "false
-//!   flange"). A new S1002, whose radius falls monotonically from the flange to the
-//!   field edge, has hollow 0; hollow wear digs a groove that leaves the field side
-//!   standing (Sawley & Wu-style false-flange depth).
+//! - Hollow: the depth of the worn tread below a straight edge laid parallel to the
+//!   axle on the highest point of the tread's field side (the top of the "false
+//!   flange"), i.e. the largest rise of F towards the field side within the tread
+//!   region y ≥ `hollow_from_y_mm` (the false-flange depth of Sawley & Wu, Wear 258
+//!   (2005) 1179–1186, as read by a hollow-wheel gauge). A new S1002, whose radius
+//!   falls monotonically to the field edge, has hollow 0. The flange root is left out
+//!   on purpose: a worn root is flange wear (Sd, qR), not a tread groove.
 
 use serde::{Deserialize, Serialize};
 
@@ -28,6 +29,11 @@ pub struct MeasureSettings {
     pub sd_height_mm: f64,
     /// Depth below the flange tip of the qR flank point, mm. Default 2 (EN 15313).
     pub qr_depth_mm: f64,
+    /// Flange-side end of the tread region the hollow is measured over, mm. Default −20:
+    /// field side of the S1002 flange root (its root curve begins at y = −26, physics.md
+    /// §1) and of the worn root contacts, flange side of the tread contacts on straight
+    /// track (|y| ≲ 15). Smaller lets flange-root wear read as hollow.
+    pub hollow_from_y_mm: f64,
 }
 
 impl Default for MeasureSettings {
@@ -36,6 +42,7 @@ impl Default for MeasureSettings {
             flange_back_y_mm: -70.0,
             sd_height_mm: 10.0,
             qr_depth_mm: 2.0,
+            hollow_from_y_mm: -20.0,
         }
     }
 }
@@ -124,11 +131,11 @@ impl WheelMeasures {
                 what: "qR",
             }
         })?;
-        // Hollow: largest rise of F towards the field side, on the grid.
+        // Hollow: largest rise of F towards the field side over the tread, on the grid.
         let mut lowest = f64::INFINITY;
         let mut hollow: f64 = 0.0;
         for (y, z) in ys.iter().zip(zs) {
-            if *y < y_tip {
+            if *y < s.hollow_from_y_mm.max(y_tip) {
                 continue;
             }
             lowest = lowest.min(*z);
@@ -284,6 +291,36 @@ mod tests {
         } else {
             f(y)
         }
+    }
+
+    #[test]
+    fn a_worn_flange_root_is_flange_wear_not_hollow() {
+        // A 0.8 mm cosine dip dug into the flange root (y −32 … −22), the tread
+        // untouched: the straight edge on the tread region sees no groove, while read
+        // from the flange tip (the earlier definition) the dip passed for a hollow.
+        let w = Profile::s1002();
+        let z: Vec<f64> = w
+            .y_mm()
+            .iter()
+            .zip(w.z_mm())
+            .map(|(y, z)| {
+                let u = (y + 27.0) / 5.0;
+                if u.abs() < 1.0 {
+                    z - 0.4 * (1.0 + (std::f64::consts::PI * u).cos())
+                } else {
+                    *z
+                }
+            })
+            .collect();
+        let worn = w.with_heights(z).unwrap();
+        let m = WheelMeasures::of(&worn, &MeasureSettings::default()).unwrap();
+        assert_eq!(m.hollow_mm, 0.0);
+        let from_tip = MeasureSettings {
+            hollow_from_y_mm: -70.0,
+            ..MeasureSettings::default()
+        };
+        let old = WheelMeasures::of(&worn, &from_tip).unwrap();
+        assert!(old.hollow_mm > 0.1, "hollow from the tip {}", old.hollow_mm);
     }
 
     #[test]

@@ -104,21 +104,25 @@ fn check(law: &'static str, field: &'static str, value: f64) -> Result<(), WearL
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct EnergyLaw {
-    /// Tread (rolling) wear coefficient k_r, mg/(m·N). Default 5.3e-3: the mild-regime
-    /// slope of the USFD law (5.3 µg/(m·mm²) per N/mm², physics.md §5), the upper end of
-    /// the quoted mild range 2.5e-4 … 5.3e-3, so that both laws agree in mild wear.
+    /// Tread (rolling) wear coefficient k_r, mg/(m·N). Default 2.5e-4: the mild-regime
+    /// slope of the BR wear function, 0.25 µg/(m·mm²) per N/mm² (Pearce & Sherratt, Wear
+    /// 144 (1991) 343–351; physics.md §5 "BR mild"), the value measured on wheel treads
+    /// in service, which is where treads run (Tγ/A < 10.4 N/mm²). Larger values wear
+    /// faster in proportion: the USFD twin-disc slope 5.3e-3 gives mileages twenty
+    /// times shorter than physics.md §8.
     pub k_r_mg_per_m_n: f64,
-    /// Flange (sliding) wear coefficient k_s, mg/(m·N). Default 5.3e-2: ten times k_r,
-    /// as the severe regime flange contacts run in is about ten times the mild one
-    /// (physics.md §5; the USFD severe plateau 55 µg/(m·mm²) ≈ 10 × 5.3 at its onset).
+    /// Flange (sliding) wear coefficient k_s, mg/(m·N). Default 2.5e-3: ten times k_r,
+    /// as flange contacts run in the severe regime, whose BR plateau 25 µg/(m·mm²) is ten
+    /// times the mild rate at the regime limit 10.4 N/mm² (Pearce & Sherratt 1991;
+    /// physics.md §5 "severe regimes about ten times higher").
     pub k_s_mg_per_m_n: f64,
 }
 
 impl Default for EnergyLaw {
     fn default() -> Self {
         Self {
-            k_r_mg_per_m_n: 5.3e-3,
-            k_s_mg_per_m_n: 5.3e-2,
+            k_r_mg_per_m_n: 2.5e-4,
+            k_s_mg_per_m_n: 2.5e-3,
         }
     }
 }
@@ -291,7 +295,7 @@ mod tests {
         // Forces oppose creepages: Fx·ξ + Fy·η = −(2000·0.001 + 1000·0.002) = −4 N.
         let w = tread(-2000.0, -1000.0, 0.001, 0.002);
         assert!((w.t_gamma_n() - 4.0).abs() < 1e-12);
-        assert!((law.tread_mg_per_m(&w) - 5.3e-3 * 4.0).abs() < 1e-15);
+        assert!((law.tread_mg_per_m(&w) - 2.5e-4 * 4.0).abs() < 1e-15);
         // Dissipation is positive whatever the sign convention of the caller.
         let flipped = tread(2000.0, 1000.0, 0.001, 0.002);
         assert_eq!(law.tread_mg_per_m(&flipped), law.tread_mg_per_m(&w));
@@ -348,8 +352,11 @@ mod tests {
         let index = 4.0 / area_mm2; // mild
         let expected_mg = 5.3 * index * area_mm2 / 1000.0;
         assert!((law.tread_mg_per_m(&w) - expected_mg).abs() < 1e-15);
-        // In the mild regime the USFD law equals the default energy law: k = 5.3e-3.
-        let energy = EnergyLaw::default();
+        // In the mild regime the USFD law is an energy law with k_r = 5.3e-3 mg/(m·N).
+        let energy = EnergyLaw {
+            k_r_mg_per_m_n: 5.3e-3,
+            ..EnergyLaw::default()
+        };
         assert!((law.tread_mg_per_m(&w) - energy.tread_mg_per_m(&w)).abs() < 1e-15);
         // Severe: 55 µg/(m·mm²) × area, independent of the work.
         let severe = tread(-20_000.0, 0.0, 0.1, 0.0); // 2000 N over 94 mm²: 21 N/mm²
@@ -366,7 +373,7 @@ mod tests {
             c,
             WearLawConfig::Energy(EnergyLaw {
                 k_r_mg_per_m_n: 1e-3,
-                k_s_mg_per_m_n: 5.3e-2
+                k_s_mg_per_m_n: 2.5e-3
             })
         );
         let c: WearLawConfig = serde_json::from_str(r#"{"law":"usfd","severe_rate":60}"#).unwrap();
@@ -383,7 +390,7 @@ mod tests {
             serde_json::from_str(&serde_json::to_string(&d).unwrap()).unwrap();
         assert_eq!(back, d);
         let w = tread(-2000.0, -1000.0, 0.001, 0.002);
-        assert!((d.build().tread_mg_per_m(&w) - 5.3e-3 * 4.0).abs() < 1e-15);
+        assert!((d.build().tread_mg_per_m(&w) - 2.5e-4 * 4.0).abs() < 1e-15);
     }
 
     #[test]

@@ -247,6 +247,51 @@ mod tests {
     }
 
     #[test]
+    fn a_hand_calculated_tread_load_wears_the_hand_calculated_depth() {
+        // Units end to end, eq 2 → eq 5 → eq 8 → eq 9. By hand: creep work Tγ = 100 N
+        // (= J/m) with k_r = 2.5e-4 mg/(m·N) removes 2.5e-2 mg per metre; over 1000 km
+        // 25 000 mg = 25 g = 3.185 cm³ of steel (ρ = 7.85 g/cm³). Spread over a 20 mm
+        // band of a 460 mm wheel (surface 2π·460·20 = 57 805 mm²) that is a mean depth
+        // of 3185 mm³ / 57 805 mm² = 0.0551 mm.
+        use crate::wear::distribution::deposit;
+        use crate::wear::laws::{EnergyLaw, TreadWork, WearLaw};
+        let law = EnergyLaw::default();
+        assert_eq!(law.k_r_mg_per_m_n, 2.5e-4);
+        let work = TreadWork {
+            fx_n: -10_000.0,
+            xi: 0.01,
+            normal_n: 60_000.0,
+            a_m: 6e-3,
+            b_m: 10e-3,
+            ..TreadWork::default()
+        };
+        let rate_mg_per_m = law.tread_mg_per_m(&work);
+        assert!((rate_mg_per_m - 2.5e-2).abs() < 1e-15);
+        let (y0, n) = (-70.0, 131);
+        let mut row = vec![0.0; n];
+        // The contact band is 2b = 20 mm wide, centred on the datum.
+        deposit(&mut row, y0, 1.0, 0.0, 10.0, rate_mg_per_m);
+        let load = WheelWearLoads {
+            y0_mm: y0,
+            dy_mm: 1.0,
+            wear_mg_per_m: vec![row],
+            max_rail_curvature_per_mm: vec![vec![0.0; n]],
+        };
+        let mut step = StepWear::new(y0, 1.0, 1, n);
+        step.add(&load, 1.0e6).unwrap();
+        assert!((step.wheel_total_mg(0) - 25_000.0).abs() < 1e-6);
+        let radius = vec![460.0; n];
+        let dr = radius_decrements_mm(&step.mass_mg[0], &radius, 1.0, 7850.0);
+        let band: Vec<f64> = dr.iter().copied().filter(|d| *d > 0.0).collect();
+        let mean_over_20_mm = band.iter().sum::<f64>() / 20.0;
+        assert!(
+            (mean_over_20_mm - 0.0551).abs() < 0.0005,
+            "mean depth {mean_over_20_mm} mm over {} elements",
+            band.len()
+        );
+    }
+
+    #[test]
     fn step_mass_balance_sections_equal_radius_decrements_and_annuli() {
         // Three section kinds, 8 wheels, 140 elements; W_i = Σ_j w_ij l_j (eq 8).
         let kinds = [
