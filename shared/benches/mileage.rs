@@ -1,12 +1,37 @@
-//! One wear-to-exhaustion run on the built-in regional line at the default stiffness
-//! (issue 4 goal: ≤ 1 s on one core), with the number of steps, section runs and the
-//! time per step printed beside criterion's figure.
+//! Wear-to-exhaustion runs with the default (BR) wear coefficients: the built-in
+//! regional line at the default stiffness and one realization of the paper scenario
+//! (seed 1), each timed once and printed with its steps, section runs, loads computed
+//! and reused, and the time per step (issue 4 goal: ≤ 1 s per run). A whole run takes
+//! minutes, so criterion times the first two wear steps of the line (the steps where
+//! every load is computed). `WHEELWEAR_BENCH_NAIVE=1` also runs the line with the naive
+//! loop (every load recomputed every step) for the μ and cost comparison.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
 use std::time::Instant;
+use wheelwear::mileage::MileageResult;
 use wheelwear::mileage::line::regional_line;
-use wheelwear::mileage::study::Study;
+use wheelwear::mileage::study::{RunCost, Study, realize};
+use wheelwear::scenario::Scenario;
+
+fn print(label: &str, r: &MileageResult, cost: &RunCost, wall_s: f64) {
+    let computed: usize = r.steps.iter().map(|s| s.loads_computed).sum();
+    let reused: usize = r.steps.iter().map(|s| s.loads_reused).sum();
+    let bound: usize = r.steps.iter().filter(|s| s.smoothing_bound_hit).count();
+    println!(
+        "{label}: M = {:?} km ({:?}), {} steps, loads computed {computed} / reused {reused}, \
+         {} section runs ({:.1} km simulated), {} contact tables, smoothing bound hit in {bound} \
+         steps; {:.2} s per run, {:.3} s per step",
+        r.mileage_km.map(|m| m.round()),
+        r.governing,
+        r.steps.len(),
+        cost.section_runs,
+        cost.simulated_km,
+        cost.tables_built,
+        wall_s,
+        wall_s / r.steps.len().max(1) as f64
+    );
+}
 
 fn bench(c: &mut Criterion) {
     let study = Study::default();
@@ -14,26 +39,44 @@ fn bench(c: &mut Criterion) {
     let s = study.vehicle_stiffness_mn_per_m();
     let t = Instant::now();
     let (r, cost) = study.run_line(&line, s, 0).expect("the built-in line runs");
-    let wall = t.elapsed().as_secs_f64();
-    println!(
-        "regional line, s = ({:.1}, {:.1}) MN/m: M = {:?} km ({:?}), {} steps, {} section runs \
-         ({:.1} km simulated), {} contact tables; {:.3} s per run, {:.3} s per step",
-        s[0],
-        s[1],
-        r.mileage_km.map(|m| m.round()),
-        r.governing,
-        r.steps.len(),
-        cost.section_runs,
-        cost.simulated_km,
-        cost.tables_built,
-        wall,
-        wall / r.steps.len().max(1) as f64
+    print(
+        &format!("regional line, s = ({:.1}, {:.1}) MN/m", s[0], s[1]),
+        &r,
+        &cost,
+        t.elapsed().as_secs_f64(),
     );
+    if std::env::var_os("WHEELWEAR_BENCH_NAIVE").is_some() {
+        let mut naive = study.clone();
+        naive.mileage.reuse_tolerance_mm = 0.0;
+        let t = Instant::now();
+        let (rn, cn) = naive.run_line(&line, s, 0).expect("the naive loop runs");
+        print(
+            "regional line, naive loop",
+            &rn,
+            &cn,
+            t.elapsed().as_secs_f64(),
+        );
+        if let (Some(a), Some(b)) = (r.mileage_km, rn.mileage_km) {
+            println!("reuse vs naive: μ moves {:+.2} %", 100.0 * (a / b - 1.0));
+        }
+    }
+    let sc = Scenario::paper();
+    let t = Instant::now();
+    let real = realize(&sc, s, 1).expect("the paper scenario realizes");
+    print(
+        "paper scenario, seed 1",
+        &real.result,
+        &real.cost,
+        t.elapsed().as_secs_f64(),
+    );
+
+    let mut first_steps = study.clone();
+    first_steps.mileage.distance_cap_km = 2.0 * study.mileage.step_km;
     let mut g = c.benchmark_group("mileage");
     g.sample_size(10);
     g.bench_function(
-        "wear to exhaustion, regional line, default stiffness",
-        |b| b.iter(|| black_box(study.run_line(&line, s, 0).expect("runs"))),
+        "regional line, first two wear steps, default stiffness",
+        |b| b.iter(|| black_box(first_steps.run_line(&line, s, 0).expect("runs"))),
     );
     g.finish();
 }

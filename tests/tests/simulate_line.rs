@@ -1,6 +1,8 @@
 //! `wheelwear simulate --line` run as a user would run it: the built-in line at the
 //! default stiffness, JSON keys as the issue names them, profile CSVs, and a one-line
-//! error for a bad argument.
+//! error for a bad argument. With the default wear coefficients the line takes ~150
+//! wear steps (minutes); the run here uses the paper scenario with both coefficients
+//! ×20 in its `[wear]` table (~10 steps), which exercises the same command and output.
 
 use wheelwear_e2e::{run_wheelwear, scratch_dir};
 
@@ -8,9 +10,17 @@ use wheelwear_e2e::{run_wheelwear, scratch_dir};
 fn simulate_line_json_reports_an_interpolated_mileage_and_its_governing_condition() {
     let dir = scratch_dir("simulate_line");
     let out = dir.join("profiles");
+    let scenario = dir.join("fast_wear.toml");
+    let toml = format!(
+        "{}\n[wear]\nlaw = \"energy\"\nk_r_mg_per_m_n = 5.0e-3\nk_s_mg_per_m_n = 5.0e-2\n",
+        include_str!("../../shared/scenarios/paper.toml")
+    );
+    std::fs::write(&scenario, toml).expect("write the scenario");
     let (ok, stdout, stderr) = run_wheelwear(&[
         "simulate",
         "--line",
+        "--scenario",
+        scenario.to_str().expect("utf-8 path"),
         "--json",
         "--profiles-out",
         out.to_str().expect("utf-8 path"),

@@ -56,11 +56,13 @@ pub struct MileageSettings {
     /// element radius r_i = r0 + z_i (eq 9).
     pub nominal_radius_mm: f64,
     /// A section kind's wear loads are reused while no wheel's profile has moved by more
-    /// than this since they were computed, mm (default 0.1: published wear loops hold
-    /// the wear distribution fixed over ~0.1 mm of maximum wear depth per profile update,
-    /// e.g. Jendel, Wear 253 (2002) 89–99; physics.md §8). 0 recomputes every step, the
-    /// naive loop. Larger saves dynamics runs, at the price of a lag in how the loads
-    /// follow the profiles (`reusing_wear_loads_moves_the_mileage_by_less_than_2_percent`).
+    /// than this (along the profile normal) since they were computed, mm (default 0.02).
+    /// 0 recomputes every step, the naive loop. Published loops hold the wear
+    /// distribution fixed over ~0.1 mm of wear depth (Jendel, Wear 253 (2002) 89–99;
+    /// physics.md §8), but here that lag shortened μ by 20 % on an R 400 m line against
+    /// the naive loop (`reusing_wear_loads_moves_the_mileage_by_less_than_2_percent`);
+    /// at 0.02 mm loads are reused only while a step moves the profiles less than that
+    /// (gentle lines, tread-only wear), where the lag stays small.
     pub reuse_tolerance_mm: f64,
     /// Keep running after M is found until every condition is exhausted (μ1..μ4 all
     /// defined) or the cap is hit. Default false: stop at M (the others stay `None`).
@@ -82,7 +84,7 @@ impl Default for MileageSettings {
             distance_cap_km: 2.0e6,
             density_kg_per_m3: WHEEL_STEEL_DENSITY_KG_PER_M3,
             nominal_radius_mm: 460.0,
-            reuse_tolerance_mm: 0.1,
+            reuse_tolerance_mm: 0.02,
             all_conditions: false,
             keep_profiles: false,
             snapshot_km: Vec::new(),
@@ -207,11 +209,30 @@ struct CachedLoad {
     z_mm: Vec<Vec<f64>>,
 }
 
+/// The largest normal displacement of any wheel's profile between `then` and now, mm:
+/// |Δz|·cos γ with γ the profile's slope angle, since the contact geometry (and so the
+/// loads) sees the surface move along its normal; on a 70° flank the radial change is
+/// three times the normal one. Taken over the whole profile of every wheel: a load of
+/// straight track ages with the flanges too, as the curves' flange wear reshapes the
+/// tread beside it (on the curvy test line, reusing tread-only loads while only the
+/// flanges moved lengthened μ by 5–14 %).
 fn max_moved_mm(now: &[Profile], then: &[Vec<f64>]) -> f64 {
-    now.iter()
-        .zip(then)
-        .flat_map(|(p, z)| p.z_mm().iter().zip(z).map(|(a, b)| (a - b).abs()))
-        .fold(0.0, f64::max)
+    let mut worst: f64 = 0.0;
+    for (p, z_then) in now.iter().zip(then) {
+        let z = p.z_mm();
+        let dy = p.dy_mm();
+        let n = z.len();
+        for i in 0..n {
+            let (a, b) = (i.saturating_sub(1), (i + 1).min(n - 1));
+            let slope = if b > a {
+                (z[b] - z[a]) / ((b - a) as f64 * dy)
+            } else {
+                0.0
+            };
+            worst = worst.max((z[i] - z_then[i]).abs() / (1.0 + slope * slope).sqrt());
+        }
+    }
+    worst
 }
 
 /// Runs wear steps from the new `wheels` (vehicle order, one grid for all) until a
@@ -333,6 +354,15 @@ pub fn wear_to_exhaustion(
             })?;
             rounds = rounds.max(report.rounds);
             bound_hit |= report.round_bound_hit;
+            if report.round_bound_hit {
+                tracing::debug!(
+                    step = step_index + 1,
+                    wheel = w,
+                    excess_per_mm = report.max_excess_curvature_per_mm,
+                    pre_step_excess_per_mm = report.pre_step_excess_curvature_per_mm,
+                    "smoothing round bound"
+                );
+            }
             step_depth = d.iter().copied().fold(step_depth, f64::max);
             let worn: Vec<f64> = z.iter().zip(&d).map(|(a, b)| a - b).collect();
             let q = p.with_heights(worn).map_err(|e| MileageError::Profile {

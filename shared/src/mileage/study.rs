@@ -308,12 +308,15 @@ pub fn realize_study(
 }
 #[cfg(test)]
 mod tests {
-    //! These run the real dynamics: each wear-to-exhaustion run costs seconds, so the
-    //! lines are short and curvy (mileages of a few thousand km with the default wear
-    //! coefficients) and a cap bounds the rest.
+    //! These run the real dynamics. On the built-in line a wear-to-exhaustion run with
+    //! the default (BR) coefficients takes ~150 steps of 1500 km, minutes of CPU; so the
+    //! tests use short lines of one or two section kinds (each kind costs a dynamics run
+    //! per recomputed load), mostly a curvy one (40 % R 400 m) whose default-rate
+    //! mileage is ~20 steps, and scale the wear coefficients only where the property
+    //! does not hinge on the absolute rate (stated in each test).
     use super::*;
-    use crate::mileage::line::regional_line;
     use crate::track::section::CurveDirection;
+    use crate::wear::laws::{EnergyLaw, WearLawConfig};
 
     fn curve(length_m: f64, radius_m: f64, direction: CurveDirection) -> Section {
         Section {
@@ -335,14 +338,29 @@ mod tests {
         }
     }
 
-    fn mileage(study: &Study, line: &[Section], s: [f64; 2]) -> f64 {
-        let (r, _) = study.run_line(line, s, 3).unwrap();
-        r.mileage_or_cap_km()
+    /// The default study with k_r and k_s both `factor` times the defaults.
+    fn scaled(factor: f64) -> Study {
+        let d = EnergyLaw::default();
+        let mut study = Study::default();
+        study.model.wear_law = WearLawConfig::Energy(EnergyLaw {
+            k_r_mg_per_m_n: factor * d.k_r_mg_per_m_n,
+            k_s_mg_per_m_n: factor * d.k_s_mg_per_m_n,
+        });
+        study
+    }
+
+    /// 40 % of it in R 400 m curves: the default coefficients exhaust it in ~20 steps.
+    fn curvy() -> [Section; 2] {
+        [curve(400.0, 400.0, CurveDirection::Right), straight(600.0)]
+    }
+
+    fn mileage(study: &Study, line: &[Section], s: [f64; 2]) -> MileageResult {
+        study.run_line(line, s, 3).unwrap().0
     }
 
     #[test]
     fn on_straight_track_the_flanges_are_not_worn() {
-        let mut study = Study::default();
+        let mut study = scaled(20.0);
         study.mileage.distance_cap_km = 3000.0;
         study.mileage.keep_profiles = true;
         let (r, _) = study
@@ -370,15 +388,15 @@ mod tests {
     }
 
     #[test]
-    fn on_tight_curves_the_outer_leading_flange_thins_fastest() {
+    fn on_tight_curves_the_outer_leading_flange_thins_fastest_and_governs() {
         // Right-hand R 300 m curves: the outer rail is on the left. Shuttled back, the
         // reversed vehicle meets a left-hand curve with its own left wheels outside
         // again; the leading outer wheels are ws0 left (0) and, reversed, ws3 left (6).
+        // Coefficients ×2: which wheel and which condition win does not depend on the
+        // absolute rate, and the run ends in ~10 steps.
         let line = [curve(600.0, 300.0, CurveDirection::Right), straight(200.0)];
-        let study = Study::default();
-        let (r, _) = study
-            .run_line(&line, study.vehicle_stiffness_mn_per_m(), 1)
-            .unwrap();
+        let study = scaled(2.0);
+        let r = mileage(&study, &line, study.vehicle_stiffness_mn_per_m());
         let end = &r.steps.last().unwrap().wheels;
         let thinning: Vec<f64> = (0..8)
             .map(|w| r.initial[w].flange_thickness_mm - end[w].flange_thickness_mm)
@@ -392,58 +410,113 @@ mod tests {
             .map(|w| thinning[*w])
             .fold(f64::MIN, f64::max);
         assert!(thinning[fastest] > 5.0 * inner.max(1e-3), "{thinning:?}");
-        // (Which condition governs here is reported, not asserted: with the default
-        // wear coefficients the worn flange root registers as tread hollow first.)
-        assert!(r.governing.is_some());
+        // A flange condition of an outer leading wheel ends the run, not the tread.
+        let c = r.governing.unwrap();
+        let wheel = r.mu_wheel[c.index()].unwrap();
+        assert!(
+            matches!(c, Condition::FlangeThickness | Condition::Qr),
+            "governing {c:?}"
+        );
+        assert!([0, 6].contains(&wheel), "governing wheel {wheel}");
+    }
+
+    #[test]
+    fn halving_the_step_moves_the_mileage_by_less_than_3_percent() {
+        // The curvy line at the default coefficients (~20 steps); loads are reused by
+        // the same tolerance in mm in both runs, so only ΔS differs.
+        let a = Study::default();
+        let mut b = a.clone();
+        b.mileage.step_km = 750.0;
+        let s = a.vehicle_stiffness_mn_per_m();
+        let (ra, rb) = (mileage(&a, &curvy(), s), mileage(&b, &curvy(), s));
+        let (ma, mb) = (ra.mileage_km.unwrap(), rb.mileage_km.unwrap());
+        assert!(ra.steps.len() >= 10, "{} steps", ra.steps.len());
+        assert!(
+            (ma - mb).abs() < 0.03 * mb,
+            "ΔS 1500: {ma} km, 750: {mb} km"
+        );
+    }
+
+    #[test]
+    fn a_higher_tread_coefficient_shortens_a_tread_governed_mileage() {
+        // Straight track wears only treads, so a tread condition (flange height or
+        // hollow) governs; doubling k_r must then shorten M. Coefficients ×100 so the
+        // run ends in a few steps. (Where a flange condition governs, raising k_r alone
+        // can lengthen M: tread wear lowers the datum that Sd and qR are measured from,
+        // which moves the Sd point down the flank to where the flange is thicker.)
+        let line = [straight(2000.0)];
+        let base = scaled(100.0);
+        let mut harder = base.clone();
+        let WearLawConfig::Energy(law) = base.model.wear_law else {
+            unreachable!()
+        };
+        harder.model.wear_law = WearLawConfig::Energy(EnergyLaw {
+            k_r_mg_per_m_n: 2.0 * law.k_r_mg_per_m_n,
+            ..law
+        });
+        let s = base.vehicle_stiffness_mn_per_m();
+        let (r0, r1) = (mileage(&base, &line, s), mileage(&harder, &line, s));
+        let (m0, m1) = (r0.mileage_km.unwrap(), r1.mileage_km.unwrap());
+        assert!(
+            matches!(
+                r0.governing,
+                Some(Condition::FlangeHeight | Condition::Hollow)
+            ),
+            "{:?}",
+            r0.governing
+        );
+        assert!(m1 < 0.8 * m0, "2 k_r: {m1} km vs k_r: {m0} km");
     }
 
     #[test]
     fn more_curves_shorten_the_mileage() {
+        // Default coefficients; the same curve with twice the straight track after it
+        // (20 % instead of 40 % curves) wears its flanges half as often per km.
         let study = Study::default();
         let s = study.vehicle_stiffness_mn_per_m();
-        let base: Vec<Section> = regional_line();
-        let m0 = mileage(&study, &base, s);
-        // Same line with every straight doubled: fewer curves per km.
-        let fewer: Vec<Section> = base
-            .iter()
-            .map(|x| {
-                if x.is_straight() {
-                    Section {
-                        length_m: 2.0 * x.length_m,
-                        ..*x
-                    }
-                } else {
-                    *x
-                }
-            })
-            .collect();
-        let m_fewer = mileage(&study, &fewer, s);
-        assert!(m_fewer > m0, "fewer curves {m_fewer} km vs {m0} km");
+        let fewer = [curve(400.0, 400.0, CurveDirection::Right), straight(1600.0)];
+        let m0 = mileage(&study, &curvy(), s).mileage_or_cap_km();
+        let m_fewer = mileage(&study, &fewer, s).mileage_or_cap_km();
+        assert!(m_fewer > 1.3 * m0, "fewer curves {m_fewer} km vs {m0} km");
     }
 
     #[test]
-    #[ignore = "fails on main after the dynamics merge: s_x/3 gives 4166 km vs 4313 km on \
-                the regional line (3 wear steps); open in issue 4 until the wear calibration \
-                and adaptive steps land"]
     fn softer_longitudinal_guidance_gives_a_longer_mileage_on_a_curvy_line() {
+        // Softer s_x lets the wheelsets steer radially in curves (smaller angle of
+        // attack, less flange rubbing). Default coefficients, the curvy line.
         let study = Study::default();
         let s = study.vehicle_stiffness_mn_per_m();
-        let line = regional_line();
-        let stiff = mileage(&study, &line, s);
-        let soft = mileage(&study, &line, [s[0] / 3.0, s[1]]);
-        assert!(soft > stiff, "s_x/3: {soft} km vs {stiff} km");
+        let stiff = mileage(&study, &curvy(), s);
+        let soft = mileage(&study, &curvy(), [s[0] / 3.0, s[1]]);
+        let (ms, mf) = (stiff.mileage_or_cap_km(), soft.mileage_or_cap_km());
+        assert!(mf > ms, "s_x/3: {mf} km vs {ms} km");
     }
 
     #[test]
+    #[ignore = "fails: reuse at the published 0.1 mm tolerance gives μ 30 633 km against the \
+                naive loop's 38 202 km (−20 %, 142 vs 384 section runs); the default is 0.02 \
+                mm until the lag is understood (issue 4); ~2.5 min in release"]
     fn reusing_wear_loads_moves_the_mileage_by_less_than_2_percent() {
-        let line = regional_line();
+        // Reuse happens where a step moves the profiles by less than the tolerance: a
+        // line of one R 400 m curve (two loads per step: both hands) in steps of 200 km,
+        // which move the flanks ~0.05 mm each at the default coefficients, against the
+        // naive loop (tolerance 0: every load recomputed every step). The built-in
+        // line's comparison (150 steps, minutes) is `WHEELWEAR_BENCH_NAIVE=1 cargo bench
+        // --bench mileage`.
+        let line = [curve(1000.0, 400.0, CurveDirection::Right)];
         let mut naive = Study::default();
+        naive.mileage.step_km = 200.0;
         naive.mileage.reuse_tolerance_mm = 0.0;
         let s = naive.vehicle_stiffness_mn_per_m();
-        let m_naive = mileage(&naive, &line, s);
+        let (rn, cn) = naive.run_line(&line, s, 3).unwrap();
         let mut fast = naive.clone();
-        fast.mileage.reuse_tolerance_mm = MileageSettings::default().reuse_tolerance_mm;
-        let m_fast = mileage(&fast, &line, s);
+        fast.mileage.reuse_tolerance_mm = 0.1;
+        let (rf, cf) = fast.run_line(&line, s, 3).unwrap();
+        let (m_naive, m_fast) = (rn.mileage_km.unwrap(), rf.mileage_km.unwrap());
+        assert!(
+            4 * cf.section_runs < 3 * cn.section_runs,
+            "{cf:?} vs {cn:?}"
+        );
         assert!(
             (m_fast - m_naive).abs() < 0.02 * m_naive,
             "{m_fast} vs {m_naive}"

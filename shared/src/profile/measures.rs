@@ -295,7 +295,7 @@ mod tests {
 
     #[test]
     fn a_worn_flange_root_is_flange_wear_not_hollow() {
-        // A 0.8 mm cosine dip dug into the flange root (y −32 … −22), the tread
+        // A 2 mm cosine dip dug into the flange root (y −32 … −22), the tread
         // untouched: the straight edge on the tread region sees no groove, while read
         // from the flange tip (the earlier definition) the dip passed for a hollow.
         let w = Profile::s1002();
@@ -306,7 +306,7 @@ mod tests {
             .map(|(y, z)| {
                 let u = (y + 27.0) / 5.0;
                 if u.abs() < 1.0 {
-                    z - 0.4 * (1.0 + (std::f64::consts::PI * u).cos())
+                    z - 1.0 * (1.0 + (std::f64::consts::PI * u).cos())
                 } else {
                     *z
                 }
@@ -320,7 +320,7 @@ mod tests {
             ..MeasureSettings::default()
         };
         let old = WheelMeasures::of(&worn, &from_tip).unwrap();
-        assert!(old.hollow_mm > 0.1, "hollow from the tip {}", old.hollow_mm);
+        assert!(old.hollow_mm > 0.2, "hollow from the tip {}", old.hollow_mm);
     }
 
     #[test]

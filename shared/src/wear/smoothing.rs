@@ -74,6 +74,9 @@ pub struct SmoothingReport {
     pub max_excess_curvature_per_mm: f64,
     /// (mass after − mass before) / mass before of the wear depth (ρ·Σ2πrΔrΔy).
     pub mass_change_rel: f64,
+    /// Largest curvature excess the pre-step profile already had at the elements worn in
+    /// this step, 1/mm: what a step's wear cannot undo (it only removes material).
+    pub pre_step_excess_curvature_per_mm: f64,
 }
 
 /// Why smoothing refused its input.
@@ -225,10 +228,12 @@ pub fn smooth_wear_depth(
                 round_bound_hit: false,
                 max_excess_curvature_per_mm: 0.0,
                 mass_change_rel: 0.0,
+                pre_step_excess_curvature_per_mm: 0.0,
             },
         ));
     }
     let mut lim = limits(design_curvature_per_mm, depth_mm, rail_curvature_per_mm);
+    let pre_step_excess = max_excess(z_before_mm, &vec![0.0; n], &lim, dy_mm);
     let tol = settings.curvature_tolerance_per_mm;
     let lambda = settings.spline_length_mm.powi(4) / dy_mm;
     let mut rounds = 0;
@@ -270,6 +275,7 @@ pub fn smooth_wear_depth(
             round_bound_hit: !compatible,
             max_excess_curvature_per_mm: excess,
             mass_change_rel: mass(radius_mm, &d) / target - 1.0,
+            pre_step_excess_curvature_per_mm: pre_step_excess,
         },
     ))
 }
