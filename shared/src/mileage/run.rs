@@ -332,6 +332,7 @@ pub fn wear_to_exhaustion(
         let before: Vec<Vec<f64>> = current.iter().map(|p| p.z_mm().to_vec()).collect();
         let mut rounds = 0;
         let mut bound_hit = false;
+        let (mut excess_left, mut excess_before) = (0.0f64, 0.0f64);
         let mut step_depth: f64 = 0.0;
         let mut next = Vec::with_capacity(current.len());
         for (w, p) in current.iter().enumerate() {
@@ -355,13 +356,8 @@ pub fn wear_to_exhaustion(
             rounds = rounds.max(report.rounds);
             bound_hit |= report.round_bound_hit;
             if report.round_bound_hit {
-                tracing::debug!(
-                    step = step_index + 1,
-                    wheel = w,
-                    excess_per_mm = report.max_excess_curvature_per_mm,
-                    pre_step_excess_per_mm = report.pre_step_excess_curvature_per_mm,
-                    "smoothing round bound"
-                );
+                excess_left = excess_left.max(report.max_excess_curvature_per_mm);
+                excess_before = excess_before.max(report.pre_step_excess_curvature_per_mm);
             }
             step_depth = d.iter().copied().fold(step_depth, f64::max);
             let worn: Vec<f64> = z.iter().zip(&d).map(|(a, b)| a - b).collect();
@@ -376,9 +372,19 @@ pub fn wear_to_exhaustion(
             next.push(q);
         }
         if bound_hit {
+            // A step only removes material: where the profile before it was already more
+            // concave than this step's rail curvature allows, no redistribution of the
+            // step's wear can make it compatible; the report says which case it is.
             tracing::warn!(
                 step = step_index + 1,
-                "smoothing reached its round bound without full curvature compatibility"
+                excess_left_per_mm = excess_left,
+                excess_before_step_per_mm = excess_before,
+                "smoothing reached its round bound without full curvature compatibility{}",
+                if excess_left <= excess_before + settings.smoothing.curvature_tolerance_per_mm {
+                    " (no worse than the profile before the step)"
+                } else {
+                    ""
+                }
             );
         }
         current = next;
