@@ -422,9 +422,11 @@ mod tests {
 
     #[test]
     fn halving_the_step_moves_the_mileage_by_less_than_3_percent() {
-        // The curvy line at the default coefficients (~20 steps); loads are reused by
-        // the same tolerance in mm in both runs, so only ΔS differs.
-        let a = Study::default();
+        // The curvy line at the default coefficients (~36 and ~71 steps), naive loop in
+        // both (load reuse perturbs μ by a few per cent on its own, see the reuse test),
+        // so only ΔS differs.
+        let mut a = Study::default();
+        a.mileage.reuse_tolerance_mm = 0.0;
         let mut b = a.clone();
         b.mileage.step_km = 750.0;
         let s = a.vehicle_stiffness_mn_per_m();
