@@ -61,7 +61,7 @@ fn an_invalid_scenario_fails_the_check_with_one_line_naming_file_and_key() {
         assert!(lines[0].contains(part), "`{part}` missing: {err}");
     }
     // A typo in a key is an error, not silently ignored.
-    let typo = toml.replacen("grid = [2, 2]", "gird = [2, 2]", 1);
+    let typo = toml.replacen("grid = [3, 3]", "gird = [3, 3]", 1);
     std::fs::write(&path, typo).unwrap();
     let (ok, _, err) = run_wheelwear(&["scenario", "check", path.to_str().unwrap()]);
     assert!(

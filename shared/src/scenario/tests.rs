@@ -292,8 +292,8 @@ fn a_negative_length_is_rejected() {
 
 #[test]
 fn an_empty_grid_is_rejected() {
-    let e = error_of(&edited("grid = [2, 2]", "grid = [2, 0]"));
-    assert_names(&e, &["sweep.grid", "[2, 0]", "empty grid"]);
+    let e = error_of(&edited("grid = [3, 3]", "grid = [3, 0]"));
+    assert_names(&e, &["sweep.grid", "[3, 0]", "empty grid"]);
     let e = error_of(&edited("seeds = 2 ", "seeds = 0 "));
     assert_names(&e, &["sweep.seeds", "= 0"]);
 }
