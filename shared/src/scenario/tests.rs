@@ -84,7 +84,13 @@ fn paper_scenario_has_the_network_and_matrices_of_the_paper() {
     assert!((s.operation.cycles[4][0].mean() - 2.4).abs() < 1e-12);
     assert_eq!(s.wheel_profile(), ProfileSource::Builtin("s1002"));
     assert_eq!(s.rail_profile(), ProfileSource::Builtin("uic60"));
-    assert_eq!(s.sweep.grid_points().len(), 4);
+    assert_eq!(s.sweep.grid_points().len(), 9);
+    // The built-in study pins the USFD mild slope (its reason is in paper.toml).
+    assert!(matches!(
+        s.wear,
+        crate::wear::laws::WearLawConfig::Energy(e)
+            if e.k_r_mg_per_m_n == 5.3e-3 && e.k_s_mg_per_m_n == 5.3e-2
+    ));
 }
 
 #[test]
@@ -132,10 +138,12 @@ fn grid_points_cover_the_domain_with_sx_varying_fastest() {
             sy_mn_per_m: 1.0
         }
     );
-    assert_eq!(g[1].sx_mn_per_m, 60.0);
-    assert_eq!(g[1].sy_mn_per_m, 1.0);
+    assert_eq!(g[1].sx_mn_per_m, 32.5);
+    assert_eq!(g[2].sx_mn_per_m, 60.0);
+    assert_eq!(g[2].sy_mn_per_m, 1.0);
+    assert_eq!(g[3].sy_mn_per_m, 6.5);
     assert_eq!(
-        g[3],
+        g[8],
         Stiffness {
             sx_mn_per_m: 60.0,
             sy_mn_per_m: 12.0
@@ -430,9 +438,21 @@ fn relative_profile_paths_are_taken_from_the_scenario_directory() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// The paper scenario without its own `[wear]` table, for tests that append one.
+fn paper_without_wear() -> String {
+    let start = PAPER_TOML
+        .find("\n[wear]\n")
+        .expect("paper.toml has a [wear] table");
+    let end = start + 1 + PAPER_TOML[start + 1..].find("\n\n").expect("[wear] ends");
+    format!("{}{}", &PAPER_TOML[..start], &PAPER_TOML[end..])
+}
+
 #[test]
 fn tables_of_the_other_modules_are_read_and_checked() {
-    let usfd = format!("{PAPER_TOML}\n[wear]\nlaw = \"usfd\"\n\n[track]\ngauge_mm = 1432.0\n");
+    let usfd = format!(
+        "{}\n[wear]\nlaw = \"usfd\"\n\n[track]\ngauge_mm = 1432.0\n",
+        paper_without_wear()
+    );
     let s = Scenario::from_toml_str(&usfd, "paper.toml").unwrap();
     assert!(matches!(s.wear, crate::wear::laws::WearLawConfig::Usfd(_)));
     assert_eq!(s.track.gauge_mm, 1432.0);
@@ -444,7 +464,8 @@ fn tables_of_the_other_modules_are_read_and_checked() {
     let e = error_of(&format!("{PAPER_TOML}\n[track]\ngauge = 1435.0\n"));
     assert_names(&e, &["unknown field `gauge`", "[track]"]);
     let e = error_of(&format!(
-        "{PAPER_TOML}\n[wear]\nlaw = \"energy\"\nk_r_mg_per_m_n = -1.0\n"
+        "{}\n[wear]\nlaw = \"energy\"\nk_r_mg_per_m_n = -1.0\n",
+        paper_without_wear()
     ));
     assert_names(&e, &["wear.k_r_mg_per_m_n", "-1"]);
     let e = error_of(&format!("{PAPER_TOML}\n[limits]\nmin_qr_mm = -6.5\n"));
@@ -454,7 +475,8 @@ fn tables_of_the_other_modules_are_read_and_checked() {
 #[test]
 fn scenario_tables_reach_the_wear_to_exhaustion_study() {
     let text = format!(
-        "{PAPER_TOML}\n[wear]\nlaw = \"usfd\"\n\n[limits]\nmin_qr_mm = 7.0\n\n[track]\ngauge_mm = 1432.0\n\n[dynamics]\ntime_step_s = 0.001\n"
+        "{}\n[wear]\nlaw = \"usfd\"\n\n[limits]\nmin_qr_mm = 7.0\n\n[track]\ngauge_mm = 1432.0\n\n[dynamics]\ntime_step_s = 0.001\n",
+        paper_without_wear()
     );
     let s = Scenario::from_toml_str(&text, "paper.toml").unwrap();
     let study = crate::mileage::study::Study::from_scenario(&s).unwrap();
