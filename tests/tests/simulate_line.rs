@@ -1,8 +1,9 @@
 //! `wheelwear simulate --line` run as a user would run it: the built-in line at the
 //! default stiffness, JSON keys as the issue names them, profile CSVs, and a one-line
 //! error for a bad argument. With the default wear coefficients the line takes ~150
-//! wear steps (minutes); the run here uses the paper scenario with both coefficients
-//! ×20 in its `[wear]` table (~10 steps), which exercises the same command and output.
+//! wear steps (minutes); the run here uses the built-in paper scenario, whose own
+//! `[wear]` table pins coefficients ~20× the defaults (~10 steps), which exercises the
+//! same command and output.
 
 use wheelwear_e2e::{run_wheelwear, scratch_dir};
 
@@ -11,9 +12,10 @@ fn simulate_line_json_reports_an_interpolated_mileage_and_its_governing_conditio
     let dir = scratch_dir("simulate_line");
     let out = dir.join("profiles");
     let scenario = dir.join("fast_wear.toml");
-    let toml = format!(
-        "{}\n[wear]\nlaw = \"energy\"\nk_r_mg_per_m_n = 5.0e-3\nk_s_mg_per_m_n = 5.0e-2\n",
-        include_str!("../../shared/scenarios/paper.toml")
+    let toml = include_str!("../../shared/scenarios/paper.toml");
+    assert!(
+        toml.contains("k_r_mg_per_m_n = 5.3e-3"),
+        "paper.toml pins fast wear"
     );
     std::fs::write(&scenario, toml).expect("write the scenario");
     let (ok, stdout, stderr) = run_wheelwear(&[
