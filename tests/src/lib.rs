@@ -8,7 +8,8 @@ use std::time::{Duration, Instant};
 
 use wheelwear::journal;
 use wheelwear::protocol::SampleRecord;
-use wheelwear::sweep::files;
+use wheelwear::sweep::output::{self, OutputSettings};
+use wheelwear::sweep::{SweepPlan, files};
 
 /// Path of a workspace binary (`wheelwear`, `wheelwear-worker`) built in the same
 /// profile as the running test.
@@ -133,4 +134,21 @@ pub fn sigkill(pid: u32) {
         .status()
         .is_ok_and(|s| s.success());
     assert!(ok, "kill -KILL {pid}");
+}
+
+/// The outputs a sweep wrote into `dir` equal those aggregated from `local`, the same
+/// jobs run in-process: fields.csv, marginals.csv and profiles.csv, byte for byte.
+pub fn assert_outputs_equal_in_process(dir: &Path, plan: &SweepPlan, local: &[SampleRecord]) {
+    assert_eq!(
+        read(dir, files::FIELDS_CSV),
+        output::fields_csv(&output::fields(plan, local))
+    );
+    assert_eq!(
+        read(dir, files::MARGINALS_CSV),
+        output::marginals_csv(plan, local, &OutputSettings::default())
+    );
+    assert_eq!(
+        read(dir, files::PROFILES_CSV),
+        output::profiles_csv(plan, local)
+    );
 }

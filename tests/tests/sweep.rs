@@ -8,10 +8,10 @@ use std::time::{Duration, Instant};
 
 use wheelwear::journal;
 use wheelwear::protocol::SampleRecord;
-use wheelwear::sweep::output::{self, OutputSettings};
 use wheelwear::sweep::{RealizerConfig, SweepSpec, files, run_in_process};
 use wheelwear_e2e::{
-    bin_path, children_of, journal_records, multiplicity, read, run_wheelwear, scratch_dir, sigkill,
+    assert_outputs_equal_in_process, bin_path, children_of, journal_records, multiplicity, read,
+    run_wheelwear, scratch_dir, sigkill,
 };
 
 fn tiny() -> PathBuf {
@@ -80,18 +80,7 @@ fn tiny_sweep_with_two_workers_equals_in_process_aggregation() {
         panic!("tiny.toml uses the trivial realizer")
     };
     let local = run_in_process(realizer, &plan.jobs(), 2);
-    assert_eq!(
-        read(&dir, files::FIELDS_CSV),
-        output::fields_csv(&output::fields(&plan, &local))
-    );
-    assert_eq!(
-        read(&dir, files::MARGINALS_CSV),
-        output::marginals_csv(&plan, &local, &OutputSettings::default())
-    );
-    assert_eq!(
-        read(&dir, files::PROFILES_CSV),
-        output::profiles_csv(&plan, &local)
-    );
+    assert_outputs_equal_in_process(&dir, &plan, &local);
     let fields: serde_json::Value = serde_json::from_str(&read(&dir, files::FIELDS_JSON)).unwrap();
     assert_eq!(fields.as_array().unwrap().len(), 9);
     assert!(dir.join(files::SCENARIO).exists() && dir.join(files::LOG).exists());

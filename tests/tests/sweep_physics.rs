@@ -8,11 +8,11 @@ use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use wheelwear::scenario::Scenario;
-use wheelwear::sweep::output::{self, OutputSettings};
 use wheelwear::sweep::physics::PhysicsRealizer;
 use wheelwear::sweep::{files, plan_from_scenario, run_in_process};
 use wheelwear_e2e::{
-    bin_path, children_of, journal_records, multiplicity, read, run_wheelwear, scratch_dir, sigkill,
+    assert_outputs_equal_in_process, bin_path, children_of, journal_records, multiplicity, read,
+    run_wheelwear, scratch_dir, sigkill,
 };
 
 fn tiny_physics() -> PathBuf {
@@ -45,19 +45,7 @@ fn physics_sweep_over_worker_processes_equals_in_process_realizations() {
             .filter_map(|r| r.outcome.as_ref().err())
             .collect::<Vec<_>>()
     );
-    let fields_csv = read(&dir, files::FIELDS_CSV);
-    assert_eq!(
-        fields_csv,
-        output::fields_csv(&output::fields(&plan, &local))
-    );
-    assert_eq!(
-        read(&dir, files::MARGINALS_CSV),
-        output::marginals_csv(&plan, &local, &OutputSettings::default())
-    );
-    assert_eq!(
-        read(&dir, files::PROFILES_CSV),
-        output::profiles_csv(&plan, &local)
-    );
+    assert_outputs_equal_in_process(&dir, &plan, &local);
 
     // Fig. 8: seed 0 at the snapshot point carries the profiles after every wear step
     // (the physics realizer adds them); the report draws every k-th of them, m curves
