@@ -25,9 +25,7 @@ pub fn bin_path(name: &str) -> PathBuf {
         .and_then(|deps| deps.parent())
         .expect("test executable lives in target/<profile>/deps");
     let path = profile_dir.join(name);
-    if !path.exists() {
-        build_binaries(profile_dir);
-    }
+    build_binaries(profile_dir);
     assert!(
         path.exists(),
         "{} not built: run `cargo build --workspace` first",
@@ -36,10 +34,14 @@ pub fn bin_path(name: &str) -> PathBuf {
     path
 }
 
+/// Brings the binaries up to date once per test process. `cargo test` compiles other
+/// packages' binaries only as unit-test harnesses, so after a library edit the
+/// `target/<profile>/wheelwear*` executables would be stale and the e2e tests would run
+/// old code (a no-op build when they are current takes well under a second).
 fn build_binaries(profile_dir: &std::path::Path) {
-    static BUILD: std::sync::Mutex<()> = std::sync::Mutex::new(());
-    let _guard = BUILD.lock().unwrap_or_else(|e| e.into_inner());
-    if profile_dir.join("wheelwear").exists() && profile_dir.join("wheelwear-worker").exists() {
+    static BUILT: std::sync::Mutex<bool> = std::sync::Mutex::new(false);
+    let mut built = BUILT.lock().unwrap_or_else(|e| e.into_inner());
+    if *built {
         return;
     }
     let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
@@ -54,6 +56,7 @@ fn build_binaries(profile_dir: &std::path::Path) {
     }
     let status = cmd.status().expect("run cargo build for the binaries");
     assert!(status.success(), "cargo build of the binaries failed");
+    *built = true;
 }
 
 /// A fresh scratch directory under the target dir (kept after the test for inspection).
