@@ -50,9 +50,11 @@
 //! (ω < 50 rad/s) and the cross-block couplings. The step is then limited by accuracy,
 //! not stability: the wheelset's kinematic mode (ω ≈ V·√(λ/(b·r0)) ≈ 15–25 rad/s) and the
 //! shortest irregularity wavelength (3 m at 33 m/s: 70 rad/s) must be resolved, which
-//! 1.5 ms steps do (ω·dt < 0.11). The flange impacts on the rail mass (≈ 200 Hz) are not
+//! 1.25 ms steps do (ω·dt < 0.09). The flange impacts on the rail mass (≈ 200 Hz) are not
 //! resolved at that step: implicit Euler replaces them by their quasi-static response,
-//! which costs a few per cent of flange wear against dt → 0; the test
+//! which costs about a per cent of flange wear against dt → 0 (measured on R 300–2000 m
+//! curves: 1.25 → 0.625 ms moves the section's wear mass by 0.3–1.5 %, 1.5 → 0.75 ms by
+//! up to 2.5 %); the test
 //! `halving_the_time_step_changes_the_section_wear_mass_by_less_than_two_percent` checks
 //! the step.
 
@@ -78,10 +80,10 @@ const CANT_BASE_M: f64 = 1.5;
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct DynamicsSettings {
-    /// Fixed time step, s; default 1.5 ms. Larger steps stay stable (the stiff terms are
+    /// Fixed time step, s; default 1.25 ms. Larger steps stay stable (the stiff terms are
     /// implicit) but over-damp the rail-mass/flange impacts (≈ 200 Hz) and the short
-    /// irregularity waves; halving it changes a flanging curve's wear mass by ≈ 1.5 %,
-    /// smaller steps cost proportionally more.
+    /// irregularity waves: halving 1.25 ms changes a flanging curve's wear mass by
+    /// ≤ 1.5 %, halving 1.5 ms by up to 2.5 %; smaller steps cost proportionally more.
     pub time_step_s: f64,
     /// Regularising speed of the flange friction direction, m/s; default 0.01 m/s
     /// (far below the flange sliding speeds of 0.1–1 m/s).
@@ -94,7 +96,7 @@ pub struct DynamicsSettings {
 impl Default for DynamicsSettings {
     fn default() -> Self {
         Self {
-            time_step_s: 1.5e-3,
+            time_step_s: 1.25e-3,
             flange_slip_regularisation_m_per_s: 0.01,
             min_tread_load_share: 0.05,
         }
@@ -754,13 +756,11 @@ impl<'a> VehicleModel<'a> {
             let fl = flanges[side];
             let gap_slope = slopes.gap[side];
             let gap_m = fl.gap_mm * 1e-3 + if side == 1 { u[1] - um } else { um - u[0] };
-            // d(pen)/d(shift) = −gap slope; rails enter through the shift and the offset.
+            // d(pen)/d(shift) = −gap slope; rails enter through the shift (−½ each) and
+            // the offset, which is (u_r − u_l)/2 on both sides (a widening gauge opens
+            // both gaps), so both sides share one pair of rail coefficients.
             let ds_coef = -gap_slope;
-            let (cl, cr) = if side == 1 {
-                (-0.5 * ds_coef + 0.5, -0.5 * ds_coef - 0.5)
-            } else {
-                (-0.5 * ds_coef - 0.5, -0.5 * ds_coef + 0.5)
-            };
+            let (cl, cr) = (-0.5 * ds_coef + 0.5, -0.5 * ds_coef - 0.5);
             let g_pen = [(iy, ds_coef), (ir[0], cl), (ir[1], cr)];
             let mut fo = FlangeOutput {
                 contact: fl.contact,

@@ -603,6 +603,62 @@ mod tests {
     }
 
     #[test]
+    fn a_left_hand_curve_is_the_mirror_image_of_the_right_hand_one() {
+        // R 400 m with the leading wheelsets flanging: on perfect track every left/right
+        // quantity must swap exactly between the hands (the model has no handedness).
+        // A flange connection that loaded the wrong rail mass once broke this by 11 %
+        // of flange power on one hand only.
+        let t = table();
+        let run_hand = |direction| {
+            let sec = Section {
+                direction,
+                ..curve(Some(400.0), 60.0, 120.0)
+            };
+            run(&t, &sec, &perfect(), &VehicleParams::default(), None).load
+        };
+        let (right, left) = (
+            run_hand(CurveDirection::Right),
+            run_hand(CurveDirection::Left),
+        );
+        assert!(right.wheelsets[0].left.flange_contact_share > 0.9);
+        let close = |a: f64, b: f64, what: &str| {
+            assert!(
+                (a - b).abs() <= 1e-6 * a.abs().max(b.abs()).max(1e-9),
+                "{what}: {a} vs {b}"
+            );
+        };
+        for (w, (r, l)) in right.wheelsets.iter().zip(&left.wheelsets).enumerate() {
+            close(
+                r.lateral_mm,
+                -l.lateral_mm,
+                &format!("wheelset {w} lateral"),
+            );
+            close(
+                r.angle_of_attack_mrad,
+                -l.angle_of_attack_mrad,
+                "angle of attack",
+            );
+            for (a, b) in [(&r.left, &l.right), (&r.right, &l.left)] {
+                close(
+                    a.flange_contact_share,
+                    b.flange_contact_share,
+                    "flange share",
+                );
+                close(a.flange_power_w, b.flange_power_w, "flange power");
+                close(a.tread_power_w, b.tread_power_w, "tread power");
+                close(a.wear_mg_per_m, b.wear_mg_per_m, "wear mass");
+            }
+        }
+        for w in 0..4 {
+            let (a, b) = (&right.wear_mg_per_m[2 * w], &left.wear_mg_per_m[2 * w + 1]);
+            let peak = a.iter().cloned().fold(0.0, f64::max);
+            for (x, y) in a.iter().zip(b) {
+                assert!((x - y).abs() <= 1e-6 * peak, "wheelset {w}: {x} vs {y}");
+            }
+        }
+    }
+
+    #[test]
     fn large_radius_curve_shifts_the_leading_wheelset_outwards_by_the_rolling_radius_difference() {
         let t = table();
         let (r_m, cant) = (5000.0, 50.0);
@@ -715,15 +771,25 @@ mod tests {
 
     #[test]
     fn halving_the_time_step_changes_the_section_wear_mass_by_less_than_two_percent() {
+        // The benchmark curve (flange contact a quarter of the time, measured 0.4 %) and
+        // a tight one in permanent flange contact (measured 1.5 %), with irregularity.
         let t = table();
-        let sec = curve(Some(600.0), 80.0, 60.0);
         let coarse = fixed_distance(400.0);
         let mut fine = coarse;
         fine.dynamics.time_step_s /= 2.0;
         let v = VehicleParams::default();
-        let a = run(&t, &sec, &coarse, &v, None).load.total_mg_per_m();
-        let b = run(&t, &sec, &fine, &v, None).load.total_mg_per_m();
-        assert!((a / b - 1.0).abs() < 0.02, "{a} vs {b}");
+        for sec in [
+            curve(Some(600.0), 80.0, 60.0),
+            curve(Some(400.0), 60.0, 120.0),
+        ] {
+            let a = run(&t, &sec, &coarse, &v, None).load.total_mg_per_m();
+            let b = run(&t, &sec, &fine, &v, None).load.total_mg_per_m();
+            assert!(
+                (a / b - 1.0).abs() < 0.02,
+                "R {:?}: {a} vs {b}",
+                sec.radius_m
+            );
+        }
     }
 
     #[test]
