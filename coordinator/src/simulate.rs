@@ -24,6 +24,11 @@ pub struct LineArgs {
     /// Wear step ΔS, km (default 1500, or the scenario's).
     #[arg(long)]
     pub step_km: Option<f64>,
+    /// Largest wear depth along the profile normal per profile update, mm: deeper steps
+    /// are split, the loads recomputed in between (default 0 = none, or the scenario's
+    /// `sweep.max_update_depth_mm`; published loops use ≈ 0.1).
+    #[arg(long)]
+    pub max_update_depth_mm: Option<f64>,
 }
 
 #[derive(Args, Debug)]
@@ -70,6 +75,12 @@ pub fn load(source: &LineArgs, line_mode: bool) -> Result<(Study, Option<Scenari
             bail!("--step-km must be a positive number of km, got {step}");
         }
         study.mileage.step_km = step;
+    }
+    if let Some(depth) = source.max_update_depth_mm {
+        if !(depth.is_finite() && depth >= 0.0) {
+            bail!("--max-update-depth-mm must be ≥ 0 mm (0: no bound), got {depth}");
+        }
+        study.mileage.max_update_depth_mm = depth;
     }
     let sections = match (&source.line_name, &scenario) {
         (None, _) => line::regional_line(),

@@ -73,3 +73,14 @@ fn simulate_rejects_a_bad_step_with_one_line() {
         "{stderr}"
     );
 }
+
+#[test]
+fn simulate_rejects_a_negative_update_depth_bound_with_one_line() {
+    let (ok, _, stderr) = run_wheelwear(&["simulate", "--line", "--max-update-depth-mm=-0.1"]);
+    assert!(!ok);
+    assert_eq!(stderr.trim().lines().count(), 1, "{stderr}");
+    assert!(
+        stderr.contains("--max-update-depth-mm") && stderr.contains("-0.1"),
+        "{stderr}"
+    );
+}

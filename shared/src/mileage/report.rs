@@ -78,6 +78,8 @@ pub fn result_json(r: &MileageResult) -> Value {
                 "smoothing_bound_hit": s.smoothing_bound_hit,
                 "loads_computed": s.loads_computed,
                 "loads_reused": s.loads_reused,
+                "updates": s.updates,
+                "update_bound_hit": s.update_bound_hit,
             })
         })
         .collect();

@@ -59,11 +59,22 @@ pub struct MileageSettings {
     /// than this (along the profile normal) since they were computed, mm (default 0.02).
     /// 0 recomputes every step, the naive loop. Published loops hold the wear
     /// distribution fixed over ~0.1 mm of wear depth (Jendel, Wear 253 (2002) 89–99;
-    /// physics.md §8), but here that lag shortened μ by 20 % on an R 400 m line against
+    /// physics.md §8), but here that lag shortened μ by 54 % on an R 400 m line against
     /// the naive loop (`reusing_wear_loads_moves_the_mileage_by_less_than_2_percent`);
     /// at 0.02 mm loads are reused only while a step moves the profiles less than that
     /// (gentle lines, tread-only wear), where the lag stays small.
     pub reuse_tolerance_mm: f64,
+    /// Largest wear depth along the profile normal that one profile update may remove
+    /// from any wheel, mm (default 0: no bound, every step is one update as in the
+    /// paper). Above it the step is split: that share of the step's distance is worn,
+    /// the loads are recomputed on the worn profiles and the rest of the step continues
+    /// from there. Published loops hold the wear distribution fixed over ≈ 0.1 mm
+    /// (Jendel, Wear 253 (2002) 89–99); a coarse update lets flank wear run ahead of the
+    /// contact geometry that should move with it.
+    pub max_update_depth_mm: f64,
+    /// Most profile updates per step when `max_update_depth_mm` splits it (default
+    /// 64); the last one wears the rest of the step whatever its depth (reported).
+    pub max_updates_per_step: usize,
     /// Keep running after M is found until every condition is exhausted (μ1..μ4 all
     /// defined) or the cap is hit. Default false: stop at M (the others stay `None`).
     pub all_conditions: bool,
@@ -85,6 +96,8 @@ impl Default for MileageSettings {
             density_kg_per_m3: WHEEL_STEEL_DENSITY_KG_PER_M3,
             nominal_radius_mm: 460.0,
             reuse_tolerance_mm: 0.02,
+            max_update_depth_mm: 0.0,
+            max_updates_per_step: 64,
             all_conditions: false,
             keep_profiles: false,
             snapshot_km: Vec::new(),
@@ -111,6 +124,20 @@ impl MileageSettings {
                     expect: "finite and > 0",
                 });
             }
+        }
+        if !(self.max_update_depth_mm.is_finite() && self.max_update_depth_mm >= 0.0) {
+            return Err(MileageError::Setting {
+                field: "max_update_depth_mm",
+                value: self.max_update_depth_mm,
+                expect: "finite and ≥ 0 (0: no bound)",
+            });
+        }
+        if self.max_updates_per_step == 0 {
+            return Err(MileageError::Setting {
+                field: "max_updates_per_step",
+                value: 0.0,
+                expect: "≥ 1",
+            });
         }
         if !(self.reuse_tolerance_mm.is_finite() && self.reuse_tolerance_mm >= 0.0) {
             return Err(MileageError::Setting {
@@ -145,9 +172,19 @@ pub struct StepRecord {
     /// Section-kind wear loads computed by the model / reused from earlier steps.
     pub loads_computed: usize,
     pub loads_reused: usize,
+    /// Profile updates the step took (1 unless `max_update_depth_mm` split it), and
+    /// whether the last one had to exceed that depth (`max_updates_per_step` reached).
+    #[serde(default = "one")]
+    pub updates: usize,
+    #[serde(default)]
+    pub update_bound_hit: bool,
     /// Every wheel's heights after the step, when `keep_profiles` is set.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub profiles_z_mm: Option<Vec<Vec<f64>>>,
+}
+
+fn one() -> usize {
+    1
 }
 
 /// Wheel heights at one snapshot distance (interpolated between steps).
@@ -297,140 +334,147 @@ pub fn wear_to_exhaustion(
             break;
         }
         let run = lengths(step_index, distance_km)?;
-        let mut step = StepWear::new(y0, dy, current.len(), n);
-        let (mut computed, mut reused) = (0, 0);
-        let mut profiles_sent = false;
-        for t in &run {
-            if t.metres <= 0.0 {
-                continue;
-            }
-            let key = (t.kind, t.orientation);
-            let fresh = match cache.get(&key) {
-                Some(c) => max_moved_mm(&current, &c.z_mm) > settings.reuse_tolerance_mm,
-                None => true,
-            };
-            if fresh {
-                if !profiles_sent {
-                    model.set_profiles(&current)?;
-                    profiles_sent = true;
+        let step_start_km = distance_km;
+        let at_step_start: Vec<Vec<f64>> = current.iter().map(|p| p.z_mm().to_vec()).collect();
+        let mut totals = StepTotals::new(current.len());
+        // Share of the step worn so far; each update wears the rest or, where that would
+        // go deeper than the bound, the share of the rest that reaches the bound.
+        let mut worn_share = 0.0;
+        while worn_share < 1.0 {
+            let rest = 1.0 - worn_share;
+            let mut step = StepWear::new(y0, dy, current.len(), n);
+            let mut profiles_sent = false;
+            for t in &run {
+                if t.metres <= 0.0 {
+                    continue;
                 }
-                let loads = model.wear_load(&t.kind, t.orientation)?;
-                cache.insert(
-                    key,
-                    CachedLoad {
-                        loads,
-                        z_mm: current.iter().map(|p| p.z_mm().to_vec()).collect(),
-                    },
-                );
-                computed += 1;
+                let key = (t.kind, t.orientation);
+                let fresh = match cache.get(&key) {
+                    Some(c) => max_moved_mm(&current, &c.z_mm) > settings.reuse_tolerance_mm,
+                    None => true,
+                };
+                if fresh {
+                    if !profiles_sent {
+                        model.set_profiles(&current)?;
+                        profiles_sent = true;
+                    }
+                    let loads = model.wear_load(&t.kind, t.orientation)?;
+                    cache.insert(
+                        key,
+                        CachedLoad {
+                            loads,
+                            z_mm: current.iter().map(|p| p.z_mm().to_vec()).collect(),
+                        },
+                    );
+                    totals.computed += 1;
+                } else {
+                    totals.reused += 1;
+                }
+                step.add(&cache[&key].loads, t.metres * rest)?;
+            }
+            let mut update = smooth_step(&current, &step, &design, settings)?;
+            let mut share = rest;
+            let bound = settings.max_update_depth_mm;
+            if bound > 0.0 && update.normal_depth_mm > bound {
+                if totals.updates + 1 < settings.max_updates_per_step {
+                    // Wear is linear in distance at fixed loads: a share of the rest
+                    // reaches the bound (smoothed again, as it is not linear).
+                    let f = bound / update.normal_depth_mm;
+                    step.scale(f);
+                    update = smooth_step(&current, &step, &design, settings)?;
+                    share = rest * f;
+                } else {
+                    totals.update_bound_hit = true;
+                }
+            }
+            let before: Vec<Vec<f64>> = current.iter().map(|p| p.z_mm().to_vec()).collect();
+            let update_start_km = step_start_km + worn_share * settings.step_km;
+            worn_share = if share >= rest {
+                1.0
             } else {
-                reused += 1;
+                worn_share + share
+            };
+            let update_end_km = step_start_km + worn_share * settings.step_km;
+            totals.absorb(&update, &step);
+            current = update.profiles;
+            let dims = current
+                .iter()
+                .enumerate()
+                .map(|(w, p)| dimensions(p, &settings.measures, w))
+                .collect::<Result<Vec<_>, _>>()?;
+            tracker.record(update_end_km, settings.limits.worst_margins_mm(&dims));
+            while snap_next < snap_wanted.len() && snap_wanted[snap_next] <= update_end_km {
+                let s = snap_wanted[snap_next];
+                let t = (s - update_start_km) / (update_end_km - update_start_km);
+                snapshots.push(ProfileSnapshot {
+                    distance_km: s,
+                    z_mm: before
+                        .iter()
+                        .zip(&current)
+                        .map(|(a, p)| {
+                            a.iter()
+                                .zip(p.z_mm())
+                                .map(|(x, y)| x + t * (y - x))
+                                .collect()
+                        })
+                        .collect(),
+                });
+                snap_next += 1;
             }
-            let loads = &cache[&key].loads;
-            step.add(loads, t.metres)?;
+            totals.dims = dims;
         }
-        let before: Vec<Vec<f64>> = current.iter().map(|p| p.z_mm().to_vec()).collect();
-        let mut rounds = 0;
-        let mut bound_hit = false;
-        let (mut excess_left, mut excess_before) = (0.0f64, 0.0f64);
-        let mut step_depth: f64 = 0.0;
-        let mut next = Vec::with_capacity(current.len());
-        for (w, p) in current.iter().enumerate() {
-            let z = p.z_mm();
-            let radius: Vec<f64> = z.iter().map(|x| settings.nominal_radius_mm + x).collect();
-            let dr =
-                radius_decrements_mm(&step.mass_mg[w], &radius, dy, settings.density_kg_per_m3);
-            let (d, report) = smooth_wear_depth(
-                z,
-                &dr,
-                &step.max_rail_curvature_per_mm[w],
-                &design[w],
-                &radius,
-                dy,
-                &settings.smoothing,
-            )
-            .map_err(|e| MileageError::Smoothing {
-                wheel: w,
-                message: e.to_string(),
-            })?;
-            rounds = rounds.max(report.rounds);
-            bound_hit |= report.round_bound_hit;
-            if report.round_bound_hit {
-                excess_left = excess_left.max(report.max_excess_curvature_per_mm);
-                excess_before = excess_before.max(report.pre_step_excess_curvature_per_mm);
-            }
-            step_depth = d.iter().copied().fold(step_depth, f64::max);
-            let worn: Vec<f64> = z.iter().zip(&d).map(|(a, b)| a - b).collect();
-            let q = p.with_heights(worn).map_err(|e| MileageError::Profile {
-                wheel: w,
-                message: e.to_string(),
-            })?;
-            q.validate().map_err(|e| MileageError::Profile {
-                wheel: w,
-                message: e.to_string(),
-            })?;
-            next.push(q);
-        }
-        if bound_hit {
+        if totals.bound_hit {
             // A step only removes material: where the profile before it was already more
             // concave than this step's rail curvature allows, no redistribution of the
             // step's wear can make it compatible; the report says which case it is.
             tracing::warn!(
                 step = step_index + 1,
-                excess_left_per_mm = excess_left,
-                excess_before_step_per_mm = excess_before,
+                excess_left_per_mm = totals.excess_left,
+                excess_before_step_per_mm = totals.excess_before,
                 "smoothing reached its round bound without full curvature compatibility{}",
-                if excess_left <= excess_before + settings.smoothing.curvature_tolerance_per_mm {
+                if totals.excess_left
+                    <= totals.excess_before + settings.smoothing.curvature_tolerance_per_mm
+                {
                     " (no worse than the profile before the step)"
                 } else {
                     ""
                 }
             );
         }
-        current = next;
-        let start_km = distance_km;
-        distance_km += settings.step_km;
+        if totals.update_bound_hit {
+            tracing::warn!(
+                step = step_index + 1,
+                updates = totals.updates,
+                bound_mm = settings.max_update_depth_mm,
+                "the step reached max_updates_per_step; its last update wore deeper than \
+                 max_update_depth_mm"
+            );
+        }
+        distance_km = step_start_km + settings.step_km;
         step_index += 1;
-        let dims = current
-            .iter()
-            .enumerate()
-            .map(|(w, p)| dimensions(p, &settings.measures, w))
-            .collect::<Result<Vec<_>, _>>()?;
-        tracker.record(distance_km, settings.limits.worst_margins_mm(&dims));
         let max_depth = current
             .iter()
             .zip(&new_z)
             .flat_map(|(p, z0)| p.z_mm().iter().zip(z0).map(|(a, b)| b - a))
             .fold(0.0, f64::max);
-        while snap_next < snap_wanted.len() && snap_wanted[snap_next] <= distance_km {
-            let s = snap_wanted[snap_next];
-            let t = (s - start_km) / settings.step_km;
-            snapshots.push(ProfileSnapshot {
-                distance_km: s,
-                z_mm: before
-                    .iter()
-                    .zip(&current)
-                    .map(|(a, p)| {
-                        a.iter()
-                            .zip(p.z_mm())
-                            .map(|(x, y)| x + t * (y - x))
-                            .collect()
-                    })
-                    .collect(),
-            });
-            snap_next += 1;
-        }
+        let step_depth = current
+            .iter()
+            .zip(&at_step_start)
+            .flat_map(|(p, z0)| p.z_mm().iter().zip(z0).map(|(a, b)| b - a))
+            .fold(0.0, f64::max);
         steps.push(StepRecord {
             step: step_index,
             distance_km,
-            wheels: dims,
+            wheels: totals.dims,
             max_wear_depth_mm: max_depth,
             step_max_wear_depth_mm: step_depth,
-            wheel_mass_mg: (0..current.len()).map(|w| step.wheel_total_mg(w)).collect(),
-            smoothing_rounds: rounds,
-            smoothing_bound_hit: bound_hit,
-            loads_computed: computed,
-            loads_reused: reused,
+            wheel_mass_mg: totals.mass_mg,
+            smoothing_rounds: totals.rounds,
+            smoothing_bound_hit: totals.bound_hit,
+            loads_computed: totals.computed,
+            loads_reused: totals.reused,
+            updates: totals.updates,
+            update_bound_hit: totals.update_bound_hit,
             profiles_z_mm: settings
                 .keep_profiles
                 .then(|| current.iter().map(|p| p.z_mm().to_vec()).collect()),
@@ -451,6 +495,130 @@ pub fn wear_to_exhaustion(
         dy_mm: dy,
         final_z_mm: current.iter().map(|p| p.z_mm().to_vec()).collect(),
     })
+}
+
+/// One profile update: every wheel's smoothed wear of `step` and what smoothing did.
+struct Update {
+    profiles: Vec<Profile>,
+    /// Largest depth along the profile normal of any wheel, mm.
+    normal_depth_mm: f64,
+    rounds: usize,
+    bound_hit: bool,
+    excess_left: f64,
+    excess_before: f64,
+}
+
+/// Radius decrements of eq 9 from the step's wear mass, smoothed (section 2.4) and
+/// removed from every wheel (eq 10).
+fn smooth_step(
+    current: &[Profile],
+    step: &StepWear,
+    design: &[Vec<f64>],
+    settings: &MileageSettings,
+) -> Result<Update, MileageError> {
+    let mut u = Update {
+        profiles: Vec::with_capacity(current.len()),
+        normal_depth_mm: 0.0,
+        rounds: 0,
+        bound_hit: false,
+        excess_left: 0.0,
+        excess_before: 0.0,
+    };
+    for (w, p) in current.iter().enumerate() {
+        let z = p.z_mm();
+        let dy = p.dy_mm();
+        let radius: Vec<f64> = z.iter().map(|x| settings.nominal_radius_mm + x).collect();
+        let dr = radius_decrements_mm(&step.mass_mg[w], &radius, dy, settings.density_kg_per_m3);
+        let (d, report) = smooth_wear_depth(
+            z,
+            &dr,
+            &step.max_rail_curvature_per_mm[w],
+            &design[w],
+            &radius,
+            dy,
+            &settings.smoothing,
+        )
+        .map_err(|e| MileageError::Smoothing {
+            wheel: w,
+            message: e.to_string(),
+        })?;
+        u.rounds = u.rounds.max(report.rounds);
+        u.bound_hit |= report.round_bound_hit;
+        if report.round_bound_hit {
+            u.excess_left = u.excess_left.max(report.max_excess_curvature_per_mm);
+            u.excess_before = u.excess_before.max(report.pre_step_excess_curvature_per_mm);
+        }
+        let worn: Vec<f64> = z.iter().zip(&d).map(|(a, b)| a - b).collect();
+        u.normal_depth_mm = u.normal_depth_mm.max(max_normal_depth_mm(z, &d, dy));
+        let q = p.with_heights(worn).map_err(|e| MileageError::Profile {
+            wheel: w,
+            message: e.to_string(),
+        })?;
+        q.validate().map_err(|e| MileageError::Profile {
+            wheel: w,
+            message: e.to_string(),
+        })?;
+        u.profiles.push(q);
+    }
+    Ok(u)
+}
+
+/// Largest radial decrement `d` seen along the normal of the profile `z`, mm.
+fn max_normal_depth_mm(z: &[f64], d: &[f64], dy: f64) -> f64 {
+    let n = z.len();
+    (0..n)
+        .map(|i| {
+            let (a, b) = (i.saturating_sub(1), (i + 1).min(n - 1));
+            let slope = if b > a {
+                (z[b] - z[a]) / ((b - a) as f64 * dy)
+            } else {
+                0.0
+            };
+            d[i] / (1.0 + slope * slope).sqrt()
+        })
+        .fold(0.0, f64::max)
+}
+
+/// What the updates of one step add up to.
+struct StepTotals {
+    mass_mg: Vec<f64>,
+    rounds: usize,
+    bound_hit: bool,
+    excess_left: f64,
+    excess_before: f64,
+    computed: usize,
+    reused: usize,
+    updates: usize,
+    update_bound_hit: bool,
+    dims: Vec<Dimensions>,
+}
+
+impl StepTotals {
+    fn new(wheels: usize) -> Self {
+        Self {
+            mass_mg: vec![0.0; wheels],
+            rounds: 0,
+            bound_hit: false,
+            excess_left: 0.0,
+            excess_before: 0.0,
+            computed: 0,
+            reused: 0,
+            updates: 0,
+            update_bound_hit: false,
+            dims: Vec::new(),
+        }
+    }
+
+    fn absorb(&mut self, u: &Update, step: &StepWear) {
+        for (w, m) in self.mass_mg.iter_mut().enumerate() {
+            *m += step.wheel_total_mg(w);
+        }
+        self.rounds = self.rounds.max(u.rounds);
+        self.bound_hit |= u.bound_hit;
+        self.excess_left = self.excess_left.max(u.excess_left);
+        self.excess_before = self.excess_before.max(u.excess_before);
+        self.updates += 1;
+    }
 }
 
 fn done(t: &ExhaustionTracker, s: &MileageSettings) -> bool {
@@ -637,6 +805,56 @@ mod tests {
         );
         let (ma, mb) = (a.mileage_km.unwrap(), b.mileage_km.unwrap());
         assert!((ma - mb).abs() < 0.03 * mb, "{ma} vs {mb}");
+    }
+
+    #[test]
+    fn a_depth_bound_splits_steps_into_updates_that_keep_the_wear_mass() {
+        // The band model's loads do not depend on the profiles, so splitting a step must
+        // leave every step's wear mass as it was and move μ only through the smoothing
+        // of smaller increments and the finer interpolation.
+        let p = Profile::s1002();
+        let keep = MileageSettings {
+            keep_profiles: true,
+            ..Default::default()
+        };
+        let mut m_plain = model(&p);
+        let plain = run(&keep, &mut m_plain);
+        let bound = 0.1;
+        let mut m_split = model(&p);
+        let split = run(
+            &MileageSettings {
+                max_update_depth_mm: bound,
+                ..keep.clone()
+            },
+            &mut m_split,
+        );
+        let mut prev = vec![p.z_mm().to_vec(); 8];
+        for (a, b) in plain.steps.iter().zip(&split.steps) {
+            for w in 0..8 {
+                let (ma, mb) = (a.wheel_mass_mg[w], b.wheel_mass_mg[w]);
+                assert!((ma - mb).abs() <= 1e-9 * ma, "step {} wheel {w}", a.step);
+            }
+            // At least as many updates as the step's normal depth needs at the bound.
+            let z = b.profiles_z_mm.as_ref().unwrap();
+            let depth = (0..8)
+                .map(|w| {
+                    let d: Vec<f64> = prev[w].iter().zip(&z[w]).map(|(x, y)| x - y).collect();
+                    max_normal_depth_mm(&prev[w], &d, 1.0)
+                })
+                .fold(0.0, f64::max);
+            assert!(
+                b.updates as f64 >= (depth / bound).floor(),
+                "step {}: {} updates for {depth} mm",
+                b.step,
+                b.updates
+            );
+            assert!(!b.update_bound_hit);
+            prev = z.clone();
+        }
+        assert!(split.steps.iter().any(|s| s.updates >= 2));
+        assert!(m_split.calls > m_plain.calls);
+        let (ma, mb) = (plain.mileage_km.unwrap(), split.mileage_km.unwrap());
+        assert!((ma - mb).abs() < 0.02 * ma, "{ma} vs {mb}");
     }
 
     #[test]

@@ -65,6 +65,7 @@ impl Study {
     pub fn from_scenario(s: &Scenario) -> Result<Self, MileageError> {
         let mileage = MileageSettings {
             step_km: s.sweep.wear_step_km,
+            max_update_depth_mm: s.sweep.max_update_depth_mm,
             distance_cap_km: s.sweep.distance_cap_km,
             snapshot_km: s.sweep.snapshot_km.clone(),
             limits: s.limits,
@@ -422,9 +423,10 @@ mod tests {
 
     #[test]
     #[ignore = "fails: on the curvy line (40 % R 400 m, default coefficients, naive loop) ΔS \
-                1500 km gives 53 348 km (36 steps), 750 km 47 580 km (−11 %); a 1500 km step \
-                moves the flanks ~0.3 mm there, three times the ~0.1 mm per update of \
-                published loops (physics.md §8); needs adaptive sub-steps (issue 4); ~2 min"]
+                1500 km gives 51 641 km, 750 km 83 975 km (+63 %); M grows as updates shrink \
+                (coarse updates let the flank run into a qR collapse) and a 1e-6 change of k \
+                moves a single run by up to 17 %; with max_update_depth_mm = 0.1 it is \
+                100 348 vs 93 337 km (−7 %), still above 3 % (issue 4); ~1 min"]
     fn halving_the_step_moves_the_mileage_by_less_than_3_percent() {
         // The curvy line at the default coefficients (~36 and ~71 steps), naive loop in
         // both (load reuse perturbs μ by a few per cent on its own, see the reuse test),
@@ -502,9 +504,10 @@ mod tests {
     }
 
     #[test]
-    #[ignore = "fails: reuse at the published 0.1 mm tolerance gives μ 30 633 km against the \
-                naive loop's 38 202 km (−20 %, 142 vs 384 section runs); the default is 0.02 \
-                mm until the lag is understood (issue 4); ~2.5 min in release"]
+    #[ignore = "fails: reuse at the published 0.1 mm tolerance gives μ 30 057 km against the \
+                naive loop's 64 736 km (−54 %): holding loads over 0.1 mm of wear is the same \
+                coarse update that shortens μ in the step test (issue 4); the default \
+                tolerance is 0.02 mm; ~1 min in release"]
     fn reusing_wear_loads_moves_the_mileage_by_less_than_2_percent() {
         // Reuse happens where a step moves the profiles by less than the tolerance: a
         // line of one R 400 m curve (two loads per step: both hands) in steps of 200 km,

@@ -54,6 +54,11 @@ pub struct SweepSpec {
     /// Wear step ΔS, km (the paper's 1500 km).
     #[serde(default = "default_wear_step_km")]
     pub wear_step_km: f64,
+    /// Largest wear depth along the profile normal per profile update, mm; a step that
+    /// would wear deeper is split into updates with recomputed loads. 0 (default, the
+    /// paper): one update per step.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub max_update_depth_mm: f64,
     /// Safety cap on a realization's distance, km (issue 4: 2 000 000 km).
     #[serde(default = "default_distance_cap_km")]
     pub distance_cap_km: f64,
@@ -81,6 +86,10 @@ pub struct SweepSpec {
     pub reference: Option<Stiffness>,
 }
 
+// Absent and 0 are the same scenario (and hash) for files written before the key.
+fn is_zero(x: &f64) -> bool {
+    *x == 0.0
+}
 fn default_wear_step_km() -> f64 {
     1500.0
 }
@@ -115,6 +124,7 @@ impl Default for SweepSpec {
     fn default() -> Self {
         Self {
             wear_step_km: default_wear_step_km(),
+            max_update_depth_mm: 0.0,
             distance_cap_km: default_distance_cap_km(),
             seeds: default_seeds(),
             first_seed: 0,
@@ -146,6 +156,22 @@ impl SweepSpec {
             "sweep.distance_cap_km",
             "the distance cap",
         )?;
+        let depth = self.max_update_depth_mm;
+        if !depth.is_finite() {
+            return Err(Invalid::new(
+                "sweep.max_update_depth_mm",
+                Problem::NotFinite { value: depth },
+            ));
+        }
+        if depth < 0.0 {
+            return Err(Invalid::new(
+                "sweep.max_update_depth_mm",
+                Problem::Negative {
+                    value: depth,
+                    quantity: "the wear depth bound per update (0: none)",
+                },
+            ));
+        }
         if self.wear_step_km > self.distance_cap_km {
             return Err(Invalid::new(
                 "sweep.wear_step_km",
