@@ -48,8 +48,13 @@ pub struct CurvingArgs {
     /// Seed of the track irregularity.
     #[arg(long, default_value_t = 1)]
     seed: u64,
-    /// Constant torque on every wheelset, N·m (negative: rolling resistance).
-    #[arg(long, default_value_t = -300.0, allow_negative_numbers = true)]
+    /// Constant torque on every wheelset, N·m (negative: rolling resistance); default
+    /// the wear model's (−200), so a section here wears as it does inside `simulate`.
+    #[arg(
+        long,
+        default_value_t = wheelwear::mileage::model::WearModelSettings::default().torque_nm,
+        allow_negative_numbers = true
+    )]
     torque_nm: f64,
     /// Print JSON instead of a table.
     #[arg(long)]
