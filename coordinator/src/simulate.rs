@@ -26,7 +26,7 @@ pub struct LineArgs {
     pub step_km: Option<f64>,
     /// Largest wear depth along the profile normal per profile update, mm: deeper steps
     /// are split, the loads recomputed in between (default 0 = none, or the scenario's
-    /// `sweep.max_update_depth_mm`; published loops use ≈ 0.1).
+    /// `sweep.max_update_depth_mm`; published loops use ≈ 0.1, tight curves need ≈ 0.01).
     #[arg(long)]
     pub max_update_depth_mm: Option<f64>,
 }

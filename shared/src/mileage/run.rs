@@ -69,8 +69,9 @@ pub struct MileageSettings {
     /// paper). Above it the step is split: that share of the step's distance is worn,
     /// the loads are recomputed on the worn profiles and the rest of the step continues
     /// from there. Published loops hold the wear distribution fixed over ≈ 0.1 mm
-    /// (Jendel, Wear 253 (2002) 89–99); a coarse update lets flank wear run ahead of the
-    /// contact geometry that should move with it.
+    /// (Jendel, Wear 253 (2002) 89–99), but here a coarse update lets flank wear run
+    /// ahead of the contact geometry that should move with it: on a 40 %-R 400 m line
+    /// 0.05 mm still shortened μ by ≈ 40 %, 0.01 mm matched 375 km steps (issue 4).
     pub max_update_depth_mm: f64,
     /// Most profile updates per step when `max_update_depth_mm` splits it (default
     /// 64); the last one wears the rest of the step whatever its depth (reported).

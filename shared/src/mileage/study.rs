@@ -422,11 +422,11 @@ mod tests {
     }
 
     #[test]
-    #[ignore = "fails: on the curvy line (40 % R 400 m, default coefficients, naive loop) ΔS \
-                1500 km gives 51 641 km, 750 km 83 975 km (+63 %); M grows as updates shrink \
-                (coarse updates let the flank run into a qR collapse) and a 1e-6 change of k \
-                moves a single run by up to 17 %; with max_update_depth_mm = 0.1 it is \
-                100 348 vs 93 337 km (−7 %), still above 3 % (issue 4); ~1 min"]
+    #[ignore = "fails: on the curvy line (40 % R 400 m, default coefficients, naive loop, seed \
+                3) ΔS 1500 km gives 51 641 km, 750 km 83 975 km (+63 %): coarse updates let the \
+                flank run into a qR collapse. With max_update_depth_mm = 0.01 both end on the \
+                tread (hollow), 222 984 vs 212 202 km (−4.8 %, ~800 updates, ~2.5 min each), \
+                still above 3 % for one seed (issue 4); ~1 min as written"]
     fn halving_the_step_moves_the_mileage_by_less_than_3_percent() {
         // The curvy line at the default coefficients (~36 and ~71 steps), naive loop in
         // both (load reuse perturbs μ by a few per cent on its own, see the reuse test),

@@ -492,21 +492,27 @@ fn scenario_tables_reach_the_wear_to_exhaustion_study() {
 
 #[test]
 fn a_wear_depth_bound_per_update_is_read_and_a_negative_one_rejected() {
-    let on = edited("# max_update_depth_mm = 0.1 ", "max_update_depth_mm = 0.1 ");
+    let on = edited(
+        "# max_update_depth_mm = 0.01 ",
+        "max_update_depth_mm = 0.01 ",
+    );
     let s = Scenario::from_toml_str(&on, "paper.toml").unwrap();
-    assert_eq!(s.sweep.max_update_depth_mm, 0.1);
+    assert_eq!(s.sweep.max_update_depth_mm, 0.01);
     let study = crate::mileage::study::Study::from_scenario(&s).unwrap();
-    assert_eq!(study.mileage.max_update_depth_mm, 0.1);
+    assert_eq!(study.mileage.max_update_depth_mm, 0.01);
     // Off is the paper's scenario unchanged, hash included.
     assert_eq!(Scenario::paper().sweep.max_update_depth_mm, 0.0);
-    let off = edited("# max_update_depth_mm = 0.1 ", "max_update_depth_mm = 0.0 ");
+    let off = edited(
+        "# max_update_depth_mm = 0.01 ",
+        "max_update_depth_mm = 0.0 ",
+    );
     let s0 = Scenario::from_toml_str(&off, "paper.toml").unwrap();
     assert_eq!(
         s0.hash_hex().unwrap(),
         Scenario::paper().hash_hex().unwrap()
     );
     let e = error_of(&edited(
-        "# max_update_depth_mm = 0.1 ",
+        "# max_update_depth_mm = 0.01 ",
         "max_update_depth_mm = -0.1 ",
     ));
     assert_names(&e, &["sweep.max_update_depth_mm", "-0.1", "negative"]);
