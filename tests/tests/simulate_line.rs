@@ -63,24 +63,26 @@ fn simulate_line_json_reports_an_interpolated_mileage_and_its_governing_conditio
     assert!(out.join("step_0000.csv").exists());
 }
 
-#[test]
-fn simulate_rejects_a_bad_step_with_one_line() {
-    let (ok, _, stderr) = run_wheelwear(&["simulate", "--line", "--step-km=-5"]);
+/// `simulate` with `args` fails with one error line that contains every `part`.
+fn assert_one_line_error(args: &[&str], parts: &[&str]) {
+    let (ok, _, stderr) = run_wheelwear(args);
     assert!(!ok);
     assert_eq!(stderr.trim().lines().count(), 1, "{stderr}");
-    assert!(
-        stderr.starts_with("error: ") && stderr.contains("-5"),
-        "{stderr}"
-    );
+    assert!(stderr.starts_with("error: "), "{stderr}");
+    for p in parts {
+        assert!(stderr.contains(p), "`{p}` missing from: {stderr}");
+    }
+}
+
+#[test]
+fn simulate_rejects_a_bad_step_with_one_line() {
+    assert_one_line_error(&["simulate", "--line", "--step-km=-5"], &["-5"]);
 }
 
 #[test]
 fn simulate_rejects_a_negative_update_depth_bound_with_one_line() {
-    let (ok, _, stderr) = run_wheelwear(&["simulate", "--line", "--max-update-depth-mm=-0.1"]);
-    assert!(!ok);
-    assert_eq!(stderr.trim().lines().count(), 1, "{stderr}");
-    assert!(
-        stderr.contains("--max-update-depth-mm") && stderr.contains("-0.1"),
-        "{stderr}"
+    assert_one_line_error(
+        &["simulate", "--line", "--max-update-depth-mm=-0.1"],
+        &["--max-update-depth-mm", "-0.1"],
     );
 }

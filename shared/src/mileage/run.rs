@@ -258,19 +258,24 @@ fn max_moved_mm(now: &[Profile], then: &[Vec<f64>]) -> f64 {
     let mut worst: f64 = 0.0;
     for (p, z_then) in now.iter().zip(then) {
         let z = p.z_mm();
-        let dy = p.dy_mm();
-        let n = z.len();
-        for i in 0..n {
-            let (a, b) = (i.saturating_sub(1), (i + 1).min(n - 1));
-            let slope = if b > a {
-                (z[b] - z[a]) / ((b - a) as f64 * dy)
-            } else {
-                0.0
-            };
-            worst = worst.max((z[i] - z_then[i]).abs() / (1.0 + slope * slope).sqrt());
+        for i in 0..z.len() {
+            worst = worst.max((z[i] - z_then[i]).abs() * cos_slope(z, i, p.dy_mm()));
         }
     }
     worst
+}
+
+/// cos γ of the profile z at element i (γ its slope angle, central difference, one-sided
+/// at the ends): the share of a radial change that lies along the normal.
+fn cos_slope(z: &[f64], i: usize, dy: f64) -> f64 {
+    let n = z.len();
+    let (a, b) = (i.saturating_sub(1), (i + 1).min(n - 1));
+    let slope = if b > a {
+        (z[b] - z[a]) / ((b - a) as f64 * dy)
+    } else {
+        0.0
+    };
+    1.0 / (1.0 + slope * slope).sqrt()
 }
 
 /// Runs wear steps from the new `wheels` (vehicle order, one grid for all) until a
@@ -566,17 +571,8 @@ fn smooth_step(
 
 /// Largest radial decrement `d` seen along the normal of the profile `z`, mm.
 fn max_normal_depth_mm(z: &[f64], d: &[f64], dy: f64) -> f64 {
-    let n = z.len();
-    (0..n)
-        .map(|i| {
-            let (a, b) = (i.saturating_sub(1), (i + 1).min(n - 1));
-            let slope = if b > a {
-                (z[b] - z[a]) / ((b - a) as f64 * dy)
-            } else {
-                0.0
-            };
-            d[i] / (1.0 + slope * slope).sqrt()
-        })
+    (0..z.len())
+        .map(|i| d[i] * cos_slope(z, i, dy))
         .fold(0.0, f64::max)
 }
 
