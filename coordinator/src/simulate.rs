@@ -29,6 +29,12 @@ pub struct LineArgs {
     /// `sweep.max_update_depth_mm`; published loops use ≈ 0.1, tight curves need ≈ 0.01).
     #[arg(long)]
     pub max_update_depth_mm: Option<f64>,
+    /// Error control of the profile updates: largest local wear-depth error per update,
+    /// mm along the profile normal; longer updates are rejected and retried shorter
+    /// (default 0 = off, or the scenario's `sweep.update_tolerance_mm`; 0.01 reproduces
+    /// short-step mileages on tight curves at ≈ 20× the cost).
+    #[arg(long)]
+    pub update_tolerance_mm: Option<f64>,
 }
 
 #[derive(Args, Debug)]
@@ -81,6 +87,12 @@ pub fn load(source: &LineArgs, line_mode: bool) -> Result<(Study, Option<Scenari
             bail!("--max-update-depth-mm must be ≥ 0 mm (0: no bound), got {depth}");
         }
         study.mileage.max_update_depth_mm = depth;
+    }
+    if let Some(tol) = source.update_tolerance_mm {
+        if !(tol.is_finite() && tol >= 0.0) {
+            bail!("--update-tolerance-mm must be ≥ 0 mm (0: no error control), got {tol}");
+        }
+        study.mileage.update_tolerance_mm = tol;
     }
     let sections = match (&source.line_name, &scenario) {
         (None, _) => line::regional_line(),

@@ -86,3 +86,11 @@ fn simulate_rejects_a_negative_update_depth_bound_with_one_line() {
         &["--max-update-depth-mm", "-0.1"],
     );
 }
+
+#[test]
+fn simulate_rejects_a_negative_update_error_tolerance_with_one_line() {
+    assert_one_line_error(
+        &["simulate", "--line", "--update-tolerance-mm=-0.01"],
+        &["--update-tolerance-mm", "-0.01"],
+    );
+}

@@ -80,6 +80,7 @@ pub fn result_json(r: &MileageResult) -> Value {
                 "loads_reused": s.loads_reused,
                 "updates": s.updates,
                 "update_bound_hit": s.update_bound_hit,
+                "updates_rejected": s.updates_rejected,
             })
         })
         .collect();

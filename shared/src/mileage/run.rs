@@ -73,9 +73,21 @@ pub struct MileageSettings {
     /// ahead of the contact geometry that should move with it: on a 40 %-R 400 m line
     /// 0.05 mm still shortened μ by ≈ 40 %, 0.01 mm matched 375 km steps (issue 4).
     pub max_update_depth_mm: f64,
-    /// Most profile updates per step when `max_update_depth_mm` splits it (default
-    /// 64); the last one wears the rest of the step whatever its depth (reported).
+    /// Most profile updates per step when `max_update_depth_mm` or
+    /// `update_tolerance_mm` splits it; the last one wears the rest of the
+    /// step whatever its depth or error (reported). Default 1024.
     pub max_updates_per_step: usize,
+    /// Error control of the profile updates, mm along the profile normal (default 0:
+    /// off). Every update's wear is worn again with the loads of the profiles it
+    /// produced; half the largest difference of the two wear depths is the local
+    /// error of the explicit update (the Euler–Heun pair). Above the tolerance the
+    /// update is rejected and retried shorter; the next update's length follows the
+    /// error seen (× 0.9·√(tol/err), within ×0.2…×2). The end loads of an accepted
+    /// update are the next one's start loads, so it costs one set of section runs.
+    /// Why: on tight curves the loads jump when the flange root wears into two-point
+    /// contact; an update that runs past the jump keeps wearing the old contact band
+    /// (issue 4).
+    pub update_tolerance_mm: f64,
     /// Keep running after M is found until every condition is exhausted (μ1..μ4 all
     /// defined) or the cap is hit. Default false: stop at M (the others stay `None`).
     pub all_conditions: bool,
@@ -98,7 +110,8 @@ impl Default for MileageSettings {
             nominal_radius_mm: 460.0,
             reuse_tolerance_mm: 0.02,
             max_update_depth_mm: 0.0,
-            max_updates_per_step: 64,
+            max_updates_per_step: 1024,
+            update_tolerance_mm: 0.0,
             all_conditions: false,
             keep_profiles: false,
             snapshot_km: Vec::new(),
@@ -131,6 +144,13 @@ impl MileageSettings {
                 field: "max_update_depth_mm",
                 value: self.max_update_depth_mm,
                 expect: "finite and ≥ 0 (0: no bound)",
+            });
+        }
+        if !(self.update_tolerance_mm.is_finite() && self.update_tolerance_mm >= 0.0) {
+            return Err(MileageError::Setting {
+                field: "update_tolerance_mm",
+                value: self.update_tolerance_mm,
+                expect: "finite and ≥ 0 (0: no error control)",
             });
         }
         if self.max_updates_per_step == 0 {
@@ -173,12 +193,17 @@ pub struct StepRecord {
     /// Section-kind wear loads computed by the model / reused from earlier steps.
     pub loads_computed: usize,
     pub loads_reused: usize,
-    /// Profile updates the step took (1 unless `max_update_depth_mm` split it), and
-    /// whether the last one had to exceed that depth (`max_updates_per_step` reached).
+    /// Profile updates the step took (1 unless `max_update_depth_mm` or
+    /// `update_tolerance_mm` split it), and whether one had to exceed that depth or
+    /// tolerance (`max_updates_per_step` reached, or the error control gave up).
     #[serde(default = "one")]
     pub updates: usize,
     #[serde(default)]
     pub update_bound_hit: bool,
+    /// Updates rejected by the error control (`update_tolerance_mm`) and retried
+    /// shorter.
+    #[serde(default)]
+    pub updates_rejected: usize,
     /// Every wheel's heights after the step, when `keep_profiles` is set.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub profiles_z_mm: Option<Vec<Vec<f64>>>,
@@ -334,6 +359,9 @@ pub fn wear_to_exhaustion(
     let mut distance_km = 0.0;
     let mut capped = false;
     let mut step_index = 0;
+    let control = settings.update_tolerance_mm > 0.0;
+    // Length of the next error-controlled update, km.
+    let mut update_km = settings.step_km;
     while !done(&tracker, settings) {
         if distance_km >= settings.distance_cap_km {
             capped = tracker.mileage().is_none();
@@ -344,10 +372,17 @@ pub fn wear_to_exhaustion(
         let at_step_start: Vec<Vec<f64>> = current.iter().map(|p| p.z_mm().to_vec()).collect();
         let mut totals = StepTotals::new(current.len());
         // Share of the step worn so far; each update wears the rest or, where that would
-        // go deeper than the bound, the share of the rest that reaches the bound.
+        // go deeper than the bound or beyond the error-controlled length, a share of it.
         let mut worn_share = 0.0;
+        let mut rejected_in_a_row = 0;
         while worn_share < 1.0 {
             let rest = 1.0 - worn_share;
+            let controlled = control && update_km < rest * settings.step_km;
+            let share = if controlled {
+                update_km / settings.step_km
+            } else {
+                rest
+            };
             let mut step = StepWear::new(y0, dy, current.len(), n);
             let mut profiles_sent = false;
             for t in &run {
@@ -376,21 +411,80 @@ pub fn wear_to_exhaustion(
                 } else {
                     totals.reused += 1;
                 }
-                step.add(&cache[&key].loads, t.metres * rest)?;
+                step.add(&cache[&key].loads, t.metres * share)?;
             }
             let mut update = smooth_step(&current, &step, &design, settings)?;
-            let mut share = rest;
+            let mut share = share;
+            let last_allowed = totals.updates + 1 >= settings.max_updates_per_step;
             let bound = settings.max_update_depth_mm;
             if bound > 0.0 && update.normal_depth_mm > bound {
-                if totals.updates + 1 < settings.max_updates_per_step {
+                if !last_allowed {
                     // Wear is linear in distance at fixed loads: a share of the rest
                     // reaches the bound (smoothed again, as it is not linear).
                     let f = bound / update.normal_depth_mm;
                     step.scale(f);
                     update = smooth_step(&current, &step, &design, settings)?;
-                    share = rest * f;
+                    share *= f;
                 } else {
                     totals.update_bound_hit = true;
+                }
+            }
+            if control {
+                // The same update worn with the loads of the profiles it produced (kept
+                // where they have moved less than the reuse tolerance, as always).
+                let mut end = StepWear::new(y0, dy, current.len(), n);
+                let mut end_loads = Vec::with_capacity(run.len());
+                let mut end_profiles_sent = false;
+                for t in run.iter().filter(|t| t.metres > 0.0) {
+                    let key = (t.kind, t.orientation);
+                    if let Some(c) = cache.get(&key)
+                        && max_moved_mm(&update.profiles, &c.z_mm) <= settings.reuse_tolerance_mm
+                    {
+                        end.add(&c.loads, t.metres * share)?;
+                        continue;
+                    }
+                    if !end_profiles_sent {
+                        model.set_profiles(&update.profiles)?;
+                        end_profiles_sent = true;
+                    }
+                    let loads = model.wear_load(&t.kind, t.orientation)?;
+                    totals.computed += 1;
+                    end.add(&loads, t.metres * share)?;
+                    end_loads.push((key, loads));
+                }
+                let err = 0.5 * depth_difference_mm(&current, &step, &end, settings);
+                let tol = settings.update_tolerance_mm;
+                let factor = if err > 0.0 {
+                    0.9 * (tol / err).sqrt()
+                } else {
+                    2.0
+                };
+                let share_km = share * settings.step_km;
+                if err > tol && !last_allowed && rejected_in_a_row < MAX_REJECTIONS {
+                    update_km = share_km * factor.clamp(0.2, 0.9);
+                    totals.rejected += 1;
+                    rejected_in_a_row += 1;
+                    continue;
+                }
+                if err > tol {
+                    totals.update_bound_hit = true;
+                }
+                rejected_in_a_row = 0;
+                let proposal = (share_km * factor.clamp(0.2, 2.0)).min(settings.step_km);
+                // An update cut short by the end of the step says nothing about longer ones.
+                if controlled || proposal < update_km {
+                    update_km = proposal;
+                }
+                let z_end: Vec<Vec<f64>> =
+                    update.profiles.iter().map(|p| p.z_mm().to_vec()).collect();
+                for (key, loads) in end_loads {
+                    cache.insert(
+                        key,
+                        CachedLoad {
+                            loads,
+                            z_mm: z_end.clone(),
+                        },
+                    );
                 }
             }
             let before: Vec<Vec<f64>> = current.iter().map(|p| p.z_mm().to_vec()).collect();
@@ -452,8 +546,10 @@ pub fn wear_to_exhaustion(
                 step = step_index + 1,
                 updates = totals.updates,
                 bound_mm = settings.max_update_depth_mm,
-                "the step reached max_updates_per_step; its last update wore deeper than \
-                 max_update_depth_mm"
+                tolerance_mm = settings.update_tolerance_mm,
+                "an update of the step went deeper than max_update_depth_mm or beyond \
+                 update_tolerance_mm (max_updates_per_step reached, or the error control \
+                 gave up shortening it)"
             );
         }
         distance_km = step_start_km + settings.step_km;
@@ -481,6 +577,7 @@ pub fn wear_to_exhaustion(
             loads_reused: totals.reused,
             updates: totals.updates,
             update_bound_hit: totals.update_bound_hit,
+            updates_rejected: totals.rejected,
             profiles_z_mm: settings
                 .keep_profiles
                 .then(|| current.iter().map(|p| p.z_mm().to_vec()).collect()),
@@ -569,6 +666,36 @@ fn smooth_step(
     Ok(u)
 }
 
+/// Rejections in a row after which an error-controlled update is taken anyway (and
+/// reported): a load jump that no shortening resolves must not stall the run.
+const MAX_REJECTIONS: usize = 12;
+
+/// Largest difference, along the profile normal, between the wear depths that the
+/// step wears `a` and `b` would remove from the profiles `current` (eq 9, unsmoothed),
+/// mm.
+fn depth_difference_mm(
+    current: &[Profile],
+    a: &StepWear,
+    b: &StepWear,
+    settings: &MileageSettings,
+) -> f64 {
+    let mut worst = 0.0f64;
+    for (w, p) in current.iter().enumerate() {
+        let z = p.z_mm();
+        let radius: Vec<f64> = z.iter().map(|x| settings.nominal_radius_mm + x).collect();
+        let diff: Vec<f64> = a.mass_mg[w]
+            .iter()
+            .zip(&b.mass_mg[w])
+            .map(|(x, y)| y - x)
+            .collect();
+        let dr = radius_decrements_mm(&diff, &radius, p.dy_mm(), settings.density_kg_per_m3);
+        for (i, d) in dr.iter().enumerate() {
+            worst = worst.max(d.abs() * cos_slope(z, i, p.dy_mm()));
+        }
+    }
+    worst
+}
+
 /// Largest radial decrement `d` seen along the normal of the profile `z`, mm.
 fn max_normal_depth_mm(z: &[f64], d: &[f64], dy: f64) -> f64 {
     (0..z.len())
@@ -587,6 +714,7 @@ struct StepTotals {
     reused: usize,
     updates: usize,
     update_bound_hit: bool,
+    rejected: usize,
     dims: Vec<Dimensions>,
 }
 
@@ -602,6 +730,7 @@ impl StepTotals {
             reused: 0,
             updates: 0,
             update_bound_hit: false,
+            rejected: 0,
             dims: Vec::new(),
         }
     }
@@ -852,6 +981,106 @@ mod tests {
         assert!(m_split.calls > m_plain.calls);
         let (ma, mb) = (plain.mileage_km.unwrap(), split.mileage_km.unwrap());
         assert!((ma - mb).abs() < 0.02 * ma, "{ma} vs {mb}");
+    }
+
+    /// The band model with a load jump: once the outer flange band of wheel 0 is worn
+    /// `switch_depth_mm` deep (radially, at its centre), its flange wear jumps
+    /// `JUMP_MM` elements away (far enough that smoothing the new band does not reach
+    /// the old one), as a contact jumps when the worn flange root gives way to
+    /// two-point contact.
+    struct JumpModel {
+        band: BandModel,
+        switch_depth_mm: f64,
+        new_z_mm: Vec<f64>,
+        worn_mm: f64,
+    }
+
+    const JUMP_BAND_MM: f64 = -37.5;
+    const JUMP_MM: usize = 50;
+
+    impl JumpModel {
+        fn element(&self, y_mm: f64) -> usize {
+            (y_mm - self.band.y0_mm).round() as usize
+        }
+    }
+
+    impl SectionWearModel for JumpModel {
+        fn set_profiles(&mut self, wheels: &[Profile]) -> Result<(), MileageError> {
+            let i = self.element(JUMP_BAND_MM);
+            self.worn_mm = self.new_z_mm[i] - wheels[0].z_mm()[i];
+            Ok(())
+        }
+        fn wear_load(
+            &mut self,
+            kind: &SectionKind,
+            orientation: Orientation,
+        ) -> Result<WheelWearLoads, MileageError> {
+            let mut loads = self.band.wear_load(kind, orientation)?;
+            if self.worn_mm >= self.switch_depth_mm {
+                // The flange band lies beyond y = −25 mm, the tread band inside it.
+                let cut = self.element(-25.0);
+                let row = &mut loads.wear_mg_per_m[0];
+                let flange = row[..cut].to_vec();
+                row[..cut].fill(0.0);
+                let last = row.len() - 1;
+                for (i, f) in flange.iter().enumerate() {
+                    row[(i + JUMP_MM).min(last)] += f;
+                }
+            }
+            Ok(loads)
+        }
+    }
+
+    fn jump_run(settings: &MileageSettings) -> (f64, usize) {
+        let p = Profile::s1002();
+        let mut m = JumpModel {
+            band: model(&p),
+            switch_depth_mm: 0.3,
+            new_z_mm: p.z_mm().to_vec(),
+            worn_mm: 0.0,
+        };
+        let wheels = vec![p.clone(); 8];
+        let line = regional_line();
+        let step = settings.step_km;
+        let r = wear_to_exhaustion(&mut m, &wheels, settings, |_, _| {
+            Ok(step_lengths(&line, step))
+        })
+        .unwrap();
+        let i = m.element(JUMP_BAND_MM);
+        (p.z_mm()[i] - r.final_z_mm[0][i], m.band.calls)
+    }
+
+    #[test]
+    fn error_control_stops_an_update_at_a_load_jump_instead_of_running_past_it() {
+        // After the jump nothing wears the old band, so its final depth is the depth at
+        // which the run noticed the jump. Fixed 1500 km steps overshoot by up to a
+        // step's flange wear; 1500/32 km steps are the reference; error control must
+        // find the jump as well as they do for a fraction of their section runs.
+        let settings = MileageSettings {
+            distance_cap_km: 30_000.0,
+            all_conditions: true,
+            ..Default::default()
+        };
+        let (naive, _) = jump_run(&settings);
+        let (fine, fine_calls) = jump_run(&MileageSettings {
+            step_km: settings.step_km / 32.0,
+            ..settings.clone()
+        });
+        let (controlled, calls) = jump_run(&MileageSettings {
+            update_tolerance_mm: 0.005,
+            max_updates_per_step: 1024,
+            ..settings.clone()
+        });
+        assert!(fine > 0.3 && fine < 0.33, "fine steps: {fine} mm");
+        assert!(naive > fine + 0.05, "1500 km steps: {naive} vs {fine} mm");
+        assert!(
+            (controlled - fine).abs() < 0.015,
+            "error control: {controlled} vs {fine} mm"
+        );
+        assert!(
+            2 * calls < fine_calls,
+            "{calls} vs {fine_calls} section loads"
+        );
     }
 
     #[test]

@@ -59,6 +59,11 @@ pub struct SweepSpec {
     /// paper): one update per step.
     #[serde(default, skip_serializing_if = "is_zero")]
     pub max_update_depth_mm: f64,
+    /// Error control of the profile updates: the largest local wear-depth error per
+    /// update, mm along the profile normal; updates are shortened until they meet it.
+    /// 0 (default, the paper): off.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub update_tolerance_mm: f64,
     /// Safety cap on a realization's distance, km (issue 4: 2 000 000 km).
     #[serde(default = "default_distance_cap_km")]
     pub distance_cap_km: f64,
@@ -125,6 +130,7 @@ impl Default for SweepSpec {
         Self {
             wear_step_km: default_wear_step_km(),
             max_update_depth_mm: 0.0,
+            update_tolerance_mm: 0.0,
             distance_cap_km: default_distance_cap_km(),
             seeds: default_seeds(),
             first_seed: 0,
@@ -156,21 +162,24 @@ impl SweepSpec {
             "sweep.distance_cap_km",
             "the distance cap",
         )?;
-        let depth = self.max_update_depth_mm;
-        if !depth.is_finite() {
-            return Err(Invalid::new(
+        for (key, value, quantity) in [
+            (
                 "sweep.max_update_depth_mm",
-                Problem::NotFinite { value: depth },
-            ));
-        }
-        if depth < 0.0 {
-            return Err(Invalid::new(
-                "sweep.max_update_depth_mm",
-                Problem::Negative {
-                    value: depth,
-                    quantity: "the wear depth bound per update (0: none)",
-                },
-            ));
+                self.max_update_depth_mm,
+                "the wear depth bound per update (0: none)",
+            ),
+            (
+                "sweep.update_tolerance_mm",
+                self.update_tolerance_mm,
+                "the wear-depth error tolerance per update (0: no error control)",
+            ),
+        ] {
+            if !value.is_finite() {
+                return Err(Invalid::new(key, Problem::NotFinite { value }));
+            }
+            if value < 0.0 {
+                return Err(Invalid::new(key, Problem::Negative { value, quantity }));
+            }
         }
         if self.wear_step_km > self.distance_cap_km {
             return Err(Invalid::new(

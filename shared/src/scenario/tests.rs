@@ -517,3 +517,21 @@ fn a_wear_depth_bound_per_update_is_read_and_a_negative_one_rejected() {
     ));
     assert_names(&e, &["sweep.max_update_depth_mm", "-0.1", "negative"]);
 }
+
+#[test]
+fn an_update_error_tolerance_is_read_and_a_negative_one_rejected() {
+    let line = "# update_tolerance_mm = 0.01 ";
+    let s = Scenario::from_toml_str(&edited(line, "update_tolerance_mm = 0.01 "), "paper.toml")
+        .unwrap();
+    let study = crate::mileage::study::Study::from_scenario(&s).unwrap();
+    assert_eq!(study.mileage.update_tolerance_mm, 0.01);
+    assert_eq!(Scenario::paper().sweep.update_tolerance_mm, 0.0);
+    let off =
+        Scenario::from_toml_str(&edited(line, "update_tolerance_mm = 0.0 "), "paper.toml").unwrap();
+    assert_eq!(
+        off.hash_hex().unwrap(),
+        Scenario::paper().hash_hex().unwrap()
+    );
+    let e = error_of(&edited(line, "update_tolerance_mm = -0.01 "));
+    assert_names(&e, &["sweep.update_tolerance_mm", "-0.01", "negative"]);
+}

@@ -174,7 +174,6 @@ impl StepWear {
         Ok(())
     }
 
-    /// Total mass removed from one wheel in the step, mg.
     /// Scales the wear mass by `factor` (a share of the step's distance at the same
     /// loads); the contacted rail curvatures stay.
     pub fn scale(&mut self, factor: f64) {
@@ -183,6 +182,7 @@ impl StepWear {
         }
     }
 
+    /// Total mass removed from one wheel in the step, mg.
     pub fn wheel_total_mg(&self, wheel: usize) -> f64 {
         self.mass_mg[wheel].iter().sum()
     }
