@@ -447,6 +447,36 @@ mod tests {
     }
 
     #[test]
+    fn with_error_control_halving_the_step_moves_the_mileage_by_less_than_3_percent() {
+        // The same curvy line with the updates' error control at 0.01 mm (issue 4):
+        // the update lengths follow the wear, not ΔS, so halving ΔS may only move μ by
+        // the control's own error. Measured 211 468 km at 1500 and 208 832 km at 750
+        // (seed 1, both hollow, ≈ 1 000 updates, ≈ 4 min each on one core); the plain
+        // loop moves by +63 % (the ignored test above).
+        let mut a = Study::default();
+        a.mileage.reuse_tolerance_mm = 0.0;
+        a.mileage.update_tolerance_mm = 0.01;
+        let mut b = a.clone();
+        b.mileage.step_km = 750.0;
+        let s = a.vehicle_stiffness_mn_per_m();
+        let run = |st: &Study| st.run_line(&curvy(), s, 1).unwrap().0;
+        let (ra, rb) = std::thread::scope(|sc| {
+            let ha = sc.spawn(|| run(&a));
+            let rb = run(&b);
+            (ha.join().unwrap(), rb)
+        });
+        let (ma, mb) = (ra.mileage_km.unwrap(), rb.mileage_km.unwrap());
+        assert!(ra.steps.iter().map(|x| x.updates).sum::<usize>() > 5 * ra.steps.len());
+        assert!(
+            (ma - mb).abs() < 0.03 * mb,
+            "ΔS 1500: {ma} km, 750: {mb} km"
+        );
+        // The control ends on the tread, where short plain steps end too.
+        assert_eq!(ra.governing, Some(Condition::Hollow));
+        assert_eq!(rb.governing, Some(Condition::Hollow));
+    }
+
+    #[test]
     fn a_higher_tread_coefficient_shortens_a_tread_governed_mileage() {
         // Straight track wears only treads, so a tread condition (flange height or
         // hollow) governs; doubling k_r must then shorten M. Coefficients ×100 so the
