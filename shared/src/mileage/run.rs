@@ -267,6 +267,9 @@ fn dimensions(p: &Profile, s: &MeasureSettings, wheel: usize) -> Result<Dimensio
     })
 }
 
+/// A section kind run in one direction: what a load is cached under.
+type LoadKey = (SectionKind, Orientation);
+
 struct CachedLoad {
     loads: WheelWearLoads,
     z_mm: Vec<Vec<f64>>,
@@ -383,36 +386,10 @@ pub fn wear_to_exhaustion(
             } else {
                 rest
             };
-            let mut step = StepWear::new(y0, dy, current.len(), n);
-            let mut profiles_sent = false;
-            for t in &run {
-                if t.metres <= 0.0 {
-                    continue;
-                }
-                let key = (t.kind, t.orientation);
-                let fresh = match cache.get(&key) {
-                    Some(c) => max_moved_mm(&current, &c.z_mm) > settings.reuse_tolerance_mm,
-                    None => true,
-                };
-                if fresh {
-                    if !profiles_sent {
-                        model.set_profiles(&current)?;
-                        profiles_sent = true;
-                    }
-                    let loads = model.wear_load(&t.kind, t.orientation)?;
-                    cache.insert(
-                        key,
-                        CachedLoad {
-                            loads,
-                            z_mm: current.iter().map(|p| p.z_mm().to_vec()).collect(),
-                        },
-                    );
-                    totals.computed += 1;
-                } else {
-                    totals.reused += 1;
-                }
-                step.add(&cache[&key].loads, t.metres * share)?;
-            }
+            let (mut step, fresh) = loads_of(model, &cache, &run, &current, share, settings)?;
+            totals.computed += fresh.len();
+            totals.reused += run.iter().filter(|t| t.metres > 0.0).count() - fresh.len();
+            cache.extend(fresh);
             let mut update = smooth_step(&current, &step, &design, settings)?;
             let mut share = share;
             let last_allowed = totals.updates + 1 >= settings.max_updates_per_step;
@@ -430,28 +407,11 @@ pub fn wear_to_exhaustion(
                 }
             }
             if control {
-                // The same update worn with the loads of the profiles it produced (kept
-                // where they have moved less than the reuse tolerance, as always).
-                let mut end = StepWear::new(y0, dy, current.len(), n);
-                let mut end_loads = Vec::with_capacity(run.len());
-                let mut end_profiles_sent = false;
-                for t in run.iter().filter(|t| t.metres > 0.0) {
-                    let key = (t.kind, t.orientation);
-                    if let Some(c) = cache.get(&key)
-                        && max_moved_mm(&update.profiles, &c.z_mm) <= settings.reuse_tolerance_mm
-                    {
-                        end.add(&c.loads, t.metres * share)?;
-                        continue;
-                    }
-                    if !end_profiles_sent {
-                        model.set_profiles(&update.profiles)?;
-                        end_profiles_sent = true;
-                    }
-                    let loads = model.wear_load(&t.kind, t.orientation)?;
-                    totals.computed += 1;
-                    end.add(&loads, t.metres * share)?;
-                    end_loads.push((key, loads));
-                }
+                // The same update worn with the loads of the profiles it produced; they
+                // enter the cache only if the update is accepted.
+                let (end, end_loads) =
+                    loads_of(model, &cache, &run, &update.profiles, share, settings)?;
+                totals.computed += end_loads.len();
                 let err = 0.5 * depth_difference_mm(&current, &step, &end, settings);
                 let tol = settings.update_tolerance_mm;
                 let factor = if err > 0.0 {
@@ -475,17 +435,7 @@ pub fn wear_to_exhaustion(
                 if controlled || proposal < update_km {
                     update_km = proposal;
                 }
-                let z_end: Vec<Vec<f64>> =
-                    update.profiles.iter().map(|p| p.z_mm().to_vec()).collect();
-                for (key, loads) in end_loads {
-                    cache.insert(
-                        key,
-                        CachedLoad {
-                            loads,
-                            z_mm: z_end.clone(),
-                        },
-                    );
-                }
+                cache.extend(end_loads);
             }
             let before: Vec<Vec<f64>> = current.iter().map(|p| p.z_mm().to_vec()).collect();
             let update_start_km = step_start_km + worn_share * settings.step_km;
@@ -664,6 +614,47 @@ fn smooth_step(
         u.profiles.push(q);
     }
     Ok(u)
+}
+
+/// The wear of `share` of a step's lengths `run` with the loads of `profiles`: cached
+/// loads where no wheel has moved more than the reuse tolerance since they were
+/// computed, the model's otherwise. Returns the newly computed loads for the caller to
+/// cache.
+fn loads_of(
+    model: &mut dyn SectionWearModel,
+    cache: &BTreeMap<LoadKey, CachedLoad>,
+    run: &[TravelLength],
+    profiles: &[Profile],
+    share: f64,
+    settings: &MileageSettings,
+) -> Result<(StepWear, Vec<(LoadKey, CachedLoad)>), MileageError> {
+    let Some(first) = profiles.first() else {
+        return Err(MileageError::NoWheels);
+    };
+    let mut step = StepWear::new(first.y0_mm(), first.dy_mm(), profiles.len(), first.len());
+    let mut fresh: Vec<(LoadKey, CachedLoad)> = Vec::new();
+    for t in run.iter().filter(|t| t.metres > 0.0) {
+        let key = (t.kind, t.orientation);
+        if let Some(c) = cache.get(&key)
+            && max_moved_mm(profiles, &c.z_mm) <= settings.reuse_tolerance_mm
+        {
+            step.add(&c.loads, t.metres * share)?;
+            continue;
+        }
+        if fresh.is_empty() {
+            model.set_profiles(profiles)?;
+        }
+        let loads = model.wear_load(&t.kind, t.orientation)?;
+        step.add(&loads, t.metres * share)?;
+        fresh.push((
+            key,
+            CachedLoad {
+                loads,
+                z_mm: profiles.iter().map(|p| p.z_mm().to_vec()).collect(),
+            },
+        ));
+    }
+    Ok((step, fresh))
 }
 
 /// Rejections in a row after which an error-controlled update is taken anyway (and
