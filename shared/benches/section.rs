@@ -20,8 +20,16 @@
 //!   ms thread CPU from the steady solve (1.47 µs per step of dynamics; contact ≈ 4.4
 //!   ms, integrator ≈ 19 ms, wear sampling ≈ 3.2 ms, steady solve 0.8 ms, irregularity
 //!   2.4 ms once per seed). Back to back under the same load (perf stat task-clock of a
-//!   table build + 20 runs): 968–1080 ms before, 628–735 ms after, ≈ 1.55×. The 22 ms
-//!   goal is not met.
+//!   table build + 20 runs): 968–1080 ms before, 628–735 ms after, ≈ 1.55×.
+//! - 2026-12-16, R = 600 m, 19 080 steps of 1.25 ms, idle machine: 32.8 ms CPU from the
+//!   steady solve (dynamics 27.8 ms = 1.45 µs/step, of it contact 5.2 ms; wear sampling
+//!   4.3 ms every 4 steps); perf: force and Jacobian evaluation 51 %, assembly + block
+//!   solve 26 %, deposition 7 %, table lookup 5 %. After (the block Jacobians assembled
+//!   and factorised only every 20 ms and at flange/bump-stop changes — 1226 of 19 080
+//!   steps —, flange contacts interpolated from the table only while engaged, wear
+//!   sampled every 8 steps): 20.1–20.5 ms CPU (dynamics 17.3 ms = 0.91 µs/step, contact
+//!   5.2 ms, wear sampling 2.5 ms, steady solve 0.6 ms), criterion 21.0 ms
+//!   [20.4, 22.0]: the 22 ms goal (1000× real time) is met.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
@@ -112,16 +120,19 @@ fn bench_section(c: &mut Criterion) {
     };
     let n_steps = steps as usize;
     let steady = model().steady_state(None).expect("settles");
-    let dynamics_only = || {
+    let dynamics_run = || {
         let mut m = model();
         let mut st = steady.clone();
         let mut out = StepContacts::default();
         let ds = m.speed_m_per_s() * m.time_step_s();
+        let before = m.jacobian_refreshes();
         for k in 0..n_steps {
             m.step(&mut st, 7.0 + ds * k as f64, &mut out);
         }
-        st
+        (st, m.jacobian_refreshes() - before)
     };
+    let dynamics_only = || dynamics_run().0;
+    let refreshes = dynamics_run().1;
     // The contact evaluation of the same number of steps: 4 table lookups and 8 creep
     // force evaluations per step.
     let contact_only = || {
@@ -176,6 +187,10 @@ fn bench_section(c: &mut Criterion) {
     println!(
         "  dynamics only, {n_steps} steps        {dyn_ms:7.2} ms ({:.2} us/step)",
         dyn_ms * 1e3 / n_steps as f64
+    );
+    println!(
+        "    of them with the Jacobians assembled and factorised: {refreshes} (every {} ms or on a flange/bump-stop change)",
+        DynamicsSettings::default().jacobian_refresh_s * 1e3
     );
     println!(
         "    of it contact evaluation ~       {contact_ms:7.2} ms (lookups, cube roots, Kalker, saturation)"

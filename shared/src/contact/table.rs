@@ -131,19 +131,87 @@ impl WheelsetContactTable {
     /// flange connection must prevent; holding keeps the lookup total).
     #[inline]
     pub fn lookup(&self, shift_mm: f64) -> WheelsetContactState {
+        match self.point(shift_mm) {
+            TablePoint::Held(k) => self.states[k],
+            TablePoint::Between(k, t) => lerp_state(&self.states[k], &self.states[k + 1], t),
+        }
+    }
+
+    /// Where `shift_mm` falls in the table, for the partial lookups below (the dynamics
+    /// needs the flange contacts only while a flange is engaged).
+    #[inline]
+    pub fn point(&self, shift_mm: f64) -> TablePoint {
         let last = self.states.len() - 1;
         let u = (shift_mm - self.first_shift_mm) / self.step_mm;
         if u.is_nan() || u <= 0.0 {
             // Also catches NaN: hold the first sample.
-            return self.states[0];
+            return TablePoint::Held(0);
         }
         let k = u as usize;
         if k >= last {
-            return self.states[last];
+            return TablePoint::Held(last);
         }
-        let t = u - k as f64;
-        lerp_state(&self.states[k], &self.states[k + 1], t)
+        TablePoint::Between(k, u - k as f64)
     }
+
+    /// The left and right tread contacts at a point (as [`Self::lookup`] gives them).
+    #[inline]
+    pub fn treads_at(&self, p: TablePoint) -> [WheelContact; 2] {
+        match p {
+            TablePoint::Held(k) => [self.states[k].left, self.states[k].right],
+            TablePoint::Between(k, t) => {
+                let (a, b) = (&self.states[k], &self.states[k + 1]);
+                [
+                    lerp_wheel(&a.left, &b.left, t),
+                    lerp_wheel(&a.right, &b.right, t),
+                ]
+            }
+        }
+    }
+
+    /// The left and right flange gaps at a point, mm.
+    #[inline]
+    pub fn flange_gaps_at(&self, p: TablePoint) -> [f64; 2] {
+        match p {
+            TablePoint::Held(k) => [
+                self.states[k].left_flange.gap_mm,
+                self.states[k].right_flange.gap_mm,
+            ],
+            TablePoint::Between(k, t) => {
+                let (a, b) = (&self.states[k], &self.states[k + 1]);
+                [
+                    lerp(a.left_flange.gap_mm, b.left_flange.gap_mm, t),
+                    lerp(a.right_flange.gap_mm, b.right_flange.gap_mm, t),
+                ]
+            }
+        }
+    }
+
+    /// The flange contact of one side (0 left, 1 right) at a point.
+    #[inline]
+    pub fn flange_at(&self, p: TablePoint, side: usize) -> WheelContact {
+        let of = |s: &WheelsetContactState| {
+            if side == 0 {
+                s.left_flange.contact
+            } else {
+                s.right_flange.contact
+            }
+        };
+        match p {
+            TablePoint::Held(k) => of(&self.states[k]),
+            TablePoint::Between(k, t) => {
+                lerp_wheel(&of(&self.states[k]), &of(&self.states[k + 1]), t)
+            }
+        }
+    }
+}
+
+/// A shift located in a table: held at sample k (at and beyond the ends), or between
+/// samples k and k + 1 at fraction t.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum TablePoint {
+    Held(usize),
+    Between(usize, f64),
 }
 
 #[inline]

@@ -316,6 +316,20 @@ impl Scenario {
                 },
             ));
         }
+        let value = d.jacobian_refresh_s;
+        let key = "dynamics.jacobian_refresh_s";
+        if !value.is_finite() {
+            return Err(Invalid::new(key, Problem::NotFinite { value }));
+        }
+        if value < 0.0 {
+            return Err(Invalid::new(
+                key,
+                Problem::Negative {
+                    value,
+                    quantity: "the longest reuse of the Jacobians (0: every step)",
+                },
+            ));
+        }
         Ok(())
     }
 

@@ -535,3 +535,19 @@ fn an_update_error_tolerance_is_read_and_a_negative_one_rejected() {
     let e = error_of(&edited(line, "update_tolerance_mm = -0.01 "));
     assert_names(&e, &["sweep.update_tolerance_mm", "-0.01", "negative"]);
 }
+
+#[test]
+fn a_jacobian_reuse_time_is_read_and_a_negative_one_rejected() {
+    let s = Scenario::from_toml_str(
+        &format!("{PAPER_TOML}\n[dynamics]\njacobian_refresh_s = 0.0\n"),
+        "paper.toml",
+    )
+    .unwrap();
+    let study = crate::mileage::study::Study::from_scenario(&s).unwrap();
+    assert_eq!(study.model.section.dynamics.jacobian_refresh_s, 0.0);
+    assert_eq!(Scenario::paper().dynamics.jacobian_refresh_s, 0.02);
+    let e = error_of(&format!(
+        "{PAPER_TOML}\n[dynamics]\njacobian_refresh_s = -0.01\n"
+    ));
+    assert_names(&e, &["dynamics.jacobian_refresh_s", "-0.01"]);
+}

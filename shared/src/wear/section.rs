@@ -64,8 +64,10 @@ pub struct SectionRunSettings {
     /// default true.
     pub steady_start: bool,
     /// The wear laws and the slice distribution are evaluated every this many steps,
-    /// the mass rate held over the interval; default 4 (≈ 0.1 m of travel at 80 km/h,
-    /// far below the 3 m shortest irregularity wave). 1 evaluates every step.
+    /// the mass rate held over the interval; default 8 (10 ms: 0.22 m of travel at
+    /// 80 km/h, 0.44 m at 160 km/h, far below the 3 m shortest irregularity wave; a
+    /// section's wear mass moves by ≤ 0.1 % against sampling every step, R 300 m to
+    /// straight track). 1 evaluates every step.
     pub wear_sample_steps: usize,
     pub dynamics: DynamicsSettings,
     pub irregularity: IrregularitySettings,
@@ -80,7 +82,7 @@ impl Default for SectionRunSettings {
             check_interval_m: 50.0,
             min_distance_m: 150.0,
             steady_start: true,
-            wear_sample_steps: 4,
+            wear_sample_steps: 8,
             dynamics: DynamicsSettings::default(),
             irregularity: IrregularitySettings::default(),
         }
@@ -789,6 +791,38 @@ mod tests {
                 "R {:?}: {a} vs {b}",
                 sec.radius_m
             );
+        }
+    }
+
+    #[test]
+    fn reusing_the_jacobians_and_sampling_every_8_steps_keep_the_section_wear_within_one_percent() {
+        // Against a Jacobian assembled and factorised every step and wear sampled every
+        // step (measured: R 600 m 0.12448 vs 0.12421 mg/m, R 400 m 0.35102 vs 0.35152);
+        // the flanging curve's scatter under rounding-level changes is ≈ 0.5 %.
+        let t = table();
+        let reused = fixed_distance(400.0);
+        let mut exact = reused;
+        exact.dynamics.jacobian_refresh_s = 0.0;
+        exact.wear_sample_steps = 1;
+        let v = VehicleParams::default();
+        for sec in [
+            curve(Some(600.0), 80.0, 60.0),
+            curve(Some(400.0), 60.0, 120.0),
+        ] {
+            let ra = run(&t, &sec, &reused, &v, None);
+            let rb = run(&t, &sec, &exact, &v, None);
+            let (a, b) = (ra.load.total_mg_per_m(), rb.load.total_mg_per_m());
+            assert!(
+                (a / b - 1.0).abs() < 0.01,
+                "R {:?}: {a} vs {b}",
+                sec.radius_m
+            );
+            // The flange contact the wear comes from is the same.
+            let (fa, fb) = (
+                ra.load.wheelsets[0].left.flange_contact_share,
+                rb.load.wheelsets[0].left.flange_contact_share,
+            );
+            assert!((fa - fb).abs() < 0.02, "R {:?}: {fa} vs {fb}", sec.radius_m);
         }
     }
 
