@@ -131,10 +131,7 @@ impl WheelsetContactTable {
     /// flange connection must prevent; holding keeps the lookup total).
     #[inline]
     pub fn lookup(&self, shift_mm: f64) -> WheelsetContactState {
-        match self.point(shift_mm) {
-            TablePoint::Held(k) => self.states[k],
-            TablePoint::Between(k, t) => lerp_state(&self.states[k], &self.states[k + 1], t),
-        }
+        self.interpolated(self.point(shift_mm), |s| *s, lerp_state)
     }
 
     /// Where `shift_mm` falls in the table, for the partial lookups below (the dynamics
@@ -157,51 +154,51 @@ impl WheelsetContactTable {
     /// The left and right tread contacts at a point (as [`Self::lookup`] gives them).
     #[inline]
     pub fn treads_at(&self, p: TablePoint) -> [WheelContact; 2] {
-        match p {
-            TablePoint::Held(k) => [self.states[k].left, self.states[k].right],
-            TablePoint::Between(k, t) => {
-                let (a, b) = (&self.states[k], &self.states[k + 1]);
-                [
-                    lerp_wheel(&a.left, &b.left, t),
-                    lerp_wheel(&a.right, &b.right, t),
-                ]
-            }
-        }
+        self.interpolated(
+            p,
+            |s| [s.left, s.right],
+            |a, b, t| [lerp_wheel(&a[0], &b[0], t), lerp_wheel(&a[1], &b[1], t)],
+        )
     }
 
     /// The left and right flange gaps at a point, mm.
     #[inline]
     pub fn flange_gaps_at(&self, p: TablePoint) -> [f64; 2] {
-        match p {
-            TablePoint::Held(k) => [
-                self.states[k].left_flange.gap_mm,
-                self.states[k].right_flange.gap_mm,
-            ],
-            TablePoint::Between(k, t) => {
-                let (a, b) = (&self.states[k], &self.states[k + 1]);
-                [
-                    lerp(a.left_flange.gap_mm, b.left_flange.gap_mm, t),
-                    lerp(a.right_flange.gap_mm, b.right_flange.gap_mm, t),
-                ]
-            }
-        }
+        self.interpolated(
+            p,
+            |s| [s.left_flange.gap_mm, s.right_flange.gap_mm],
+            |a, b, t| [lerp(a[0], b[0], t), lerp(a[1], b[1], t)],
+        )
     }
 
     /// The flange contact of one side (0 left, 1 right) at a point.
     #[inline]
     pub fn flange_at(&self, p: TablePoint, side: usize) -> WheelContact {
-        let of = |s: &WheelsetContactState| {
-            if side == 0 {
-                s.left_flange.contact
-            } else {
-                s.right_flange.contact
-            }
-        };
+        self.interpolated(
+            p,
+            |s| {
+                if side == 0 {
+                    s.left_flange.contact
+                } else {
+                    s.right_flange.contact
+                }
+            },
+            lerp_wheel,
+        )
+    }
+
+    /// The part `get` of the state at `p`: the sample where held, else `mix` of the two
+    /// neighbouring samples' parts.
+    #[inline]
+    fn interpolated<T>(
+        &self,
+        p: TablePoint,
+        get: impl Fn(&WheelsetContactState) -> T,
+        mix: impl Fn(&T, &T, f64) -> T,
+    ) -> T {
         match p {
-            TablePoint::Held(k) => of(&self.states[k]),
-            TablePoint::Between(k, t) => {
-                lerp_wheel(&of(&self.states[k]), &of(&self.states[k + 1]), t)
-            }
+            TablePoint::Held(k) => get(&self.states[k]),
+            TablePoint::Between(k, t) => mix(&get(&self.states[k]), &get(&self.states[k + 1]), t),
         }
     }
 }
