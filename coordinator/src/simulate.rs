@@ -35,6 +35,10 @@ pub struct LineArgs {
     /// short-step mileages on tight curves at ≈ 20× the cost).
     #[arg(long)]
     pub update_tolerance_mm: Option<f64>,
+    /// Threads for the section runs of one wear update (default: every core this
+    /// process may use). The results are bit for bit the same for any count.
+    #[arg(long)]
+    pub threads: Option<usize>,
 }
 
 #[derive(Args, Debug)]
@@ -94,6 +98,11 @@ pub fn load(source: &LineArgs, line_mode: bool) -> Result<(Study, Option<Scenari
         }
         study.mileage.update_tolerance_mm = tol;
     }
+    study.threads = match source.threads {
+        Some(0) => bail!("--threads must be ≥ 1"),
+        Some(n) => n,
+        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
+    };
     let sections = match (&source.line_name, &scenario) {
         (None, _) => line::regional_line(),
         (Some(name), Some(s)) => match s.network_graph().line(name) {

@@ -3,7 +3,8 @@
 //! (seed 1), each timed once and printed with its steps, section runs, loads computed
 //! and reused, and the time per step (issue 4 goal: ≤ 1 s per run). A whole run takes
 //! minutes, so criterion times the first two wear steps of the line (the steps where
-//! every load is computed). `WHEELWEAR_BENCH_NAIVE=1` also runs the line with the naive
+//! every load is computed). The realization is also run on every core (`threads`), for
+//! its wall time. `WHEELWEAR_BENCH_NAIVE=1` also runs the line with the naive
 //! loop (every load recomputed every step) for the μ and cost comparison.
 
 use criterion::{Criterion, criterion_group, criterion_main};
@@ -11,7 +12,7 @@ use std::hint::black_box;
 use std::time::Instant;
 use wheelwear::mileage::MileageResult;
 use wheelwear::mileage::line::regional_line;
-use wheelwear::mileage::study::{RunCost, Study, realize};
+use wheelwear::mileage::study::{RunCost, Study, realize, realize_study};
 use wheelwear::scenario::Scenario;
 
 fn print(label: &str, r: &MileageResult, cost: &RunCost, wall_s: f64) {
@@ -69,6 +70,22 @@ fn bench(c: &mut Criterion) {
         &real.cost,
         t.elapsed().as_secs_f64(),
     );
+    // The same realization with its section runs shared out over every core (the
+    // `--threads` of `simulate`; bit-identical results, so only the wall time moves).
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    if cores > 1 {
+        let mut threaded = Study::from_scenario(&sc).expect("the paper study");
+        threaded.threads = cores;
+        let t = Instant::now();
+        let r = realize_study(&threaded, &sc, s, 1).expect("the paper scenario realizes");
+        assert_eq!(r.result, real.result, "threads must not change the result");
+        print(
+            &format!("paper scenario, seed 1, {cores} threads (wall time)"),
+            &r.result,
+            &r.cost,
+            t.elapsed().as_secs_f64(),
+        );
+    }
 
     let mut first_steps = study.clone();
     first_steps.mileage.distance_cap_km = 2.0 * study.mileage.step_km;

@@ -94,3 +94,25 @@ fn simulate_rejects_a_negative_update_error_tolerance_with_one_line() {
         &["--update-tolerance-mm", "-0.01"],
     );
 }
+
+#[test]
+fn a_realization_on_two_section_threads_prints_the_same_result_as_on_one() {
+    // The built-in paper scenario, one stochastic realization to exhaustion (~12 steps,
+    // ~200 section runs): the threads only share out the section runs of each update.
+    let run = |threads: &str| {
+        let (ok, stdout, stderr) =
+            run_wheelwear(&["simulate", "--seed", "2", "--json", "--threads", threads]);
+        assert!(ok, "stderr: {stderr}");
+        let v: serde_json::Value = serde_json::from_str(stdout.trim()).expect("JSON output");
+        v
+    };
+    let (one, two) = (run("1"), run("2"));
+    assert!(one["mileage_km"].as_f64().is_some(), "{one}");
+    assert!(one["cost"]["section_runs"].as_u64().unwrap() > 20, "{one}");
+    assert_eq!(one, two);
+}
+
+#[test]
+fn simulate_rejects_zero_threads_with_one_line() {
+    assert_one_line_error(&["simulate", "--line", "--threads", "0"], &["--threads"]);
+}

@@ -2,24 +2,30 @@
 //! (built when a load is first computed with them, shared between wheelsets whose
 //! profiles are equal), then
 //! one run of the vehicle–track model per section kind and direction
-//! ([`crate::wear::section::run_section`]), mapped onto the vehicle's wheels.
+//! ([`crate::wear::section::run_section`]), mapped onto the vehicle's wheels. The runs
+//! of one load set, and the tables they need, may be shared out over a thread pool
+//! ([`DynamicsWearModel::set_threads`]): each is a pure function of the profiles, the
+//! kind and its seed, so the loads do not depend on the thread count.
 
 use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 
 use super::MileageError;
-use super::run::SectionWearModel;
+use super::run::{LoadKey, SectionWearModel};
 use crate::contact::geometry::{TableSettings, TrackGeometry, build_table};
 use crate::contact::hertz::Material;
 use crate::contact::table::WheelsetContactTable;
 use crate::profile::Profile;
+use crate::track::section::Section;
 use crate::track::section::SectionKind;
 use crate::track::settings::TrackDynamics;
 use crate::vehicle::model::VehicleState;
 use crate::vehicle::params::VehicleParams;
 use crate::wear::laws::{WearLaw, WearLawConfig};
-use crate::wear::section::{ProfileGrid, SectionInput, SectionRunSettings, run_section};
+use crate::wear::section::{
+    ProfileGrid, SectionError, SectionInput, SectionRun, SectionRunSettings, run_section,
+};
 use crate::wear::step::{Orientation, WheelWearLoads};
 
 /// Everything of the wear model but the vehicle and the profiles.
@@ -78,6 +84,8 @@ pub struct DynamicsWearModel {
     seeds: BTreeMap<(SectionKind, Orientation), u64>,
     default_seed: u64,
     ends: BTreeMap<(SectionKind, Orientation), VehicleState>,
+    /// Threads for the section runs of one load set; none: in the caller's thread.
+    pool: Option<rayon::ThreadPool>,
     /// Section runs and tables built so far (for benchmarks and reports).
     pub section_runs: usize,
     pub tables_built: usize,
@@ -114,6 +122,7 @@ impl DynamicsWearModel {
             seeds,
             default_seed,
             ends: BTreeMap::new(),
+            pool: None,
             section_runs: 0,
             tables_built: 0,
             sampled_m: 0.0,
@@ -122,51 +131,179 @@ impl DynamicsWearModel {
 }
 
 impl DynamicsWearModel {
+    /// Runs the sections of one load set on `threads` threads (default 1). Every run is
+    /// a pure function of the profiles, the kind and its seed, and the loads are
+    /// summed in the same order, so the results are bit for bit the same for any count.
+    pub fn set_threads(&mut self, threads: usize) -> Result<(), MileageError> {
+        let threads = threads.max(1);
+        self.pool = if threads > 1 {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .thread_name(|i| format!("section-{i}"))
+                .build()
+                .map_err(|e| MileageError::Model(format!("{threads} section threads: {e}")))?;
+            Some(pool)
+        } else {
+            None
+        };
+        Ok(())
+    }
+
+    fn grid(&self) -> Result<ProfileGrid, MileageError> {
+        self.grid.ok_or_else(|| {
+            MileageError::Model("wear load requested before the profiles were set".into())
+        })
+    }
+
+    /// The section input of one (kind, orientation) with the current tables.
+    fn input_for<'a>(
+        &'a self,
+        section: &'a Section,
+        key: &LoadKey,
+        ix: [usize; 4],
+    ) -> Result<SectionInput<'a>, MileageError> {
+        let grid = self.grid()?;
+        Ok(SectionInput {
+            section,
+            tables: ix.map(|k| &self.tables[k].1),
+            vehicle: &self.vehicle,
+            track: &self.settings.track,
+            wear_law: self.law.as_ref(),
+            shear_modulus_pa: self.shear_modulus_pa,
+            grid,
+            torque_nm: self.settings.torque_nm,
+            seed: self.seeds.get(key).copied().unwrap_or(self.default_seed),
+        })
+    }
+
+    /// Books a finished run and maps its load onto the vehicle's wheels.
+    fn finish(
+        &mut self,
+        key: LoadKey,
+        run: Result<SectionRun, SectionError>,
+    ) -> Result<WheelWearLoads, MileageError> {
+        let (kind, orientation) = key;
+        let run = run.map_err(|e| {
+            MileageError::Model(format!(
+                "section R = {} m, {:?}, {} km/h, {orientation:?}: {e}",
+                kind.radius_m().map_or("inf".to_string(), |r| r.to_string()),
+                kind.direction(),
+                kind.speed_kmh()
+            ))
+        })?;
+        self.section_runs += 1;
+        self.sampled_m += run.sampled_m;
+        let load = run
+            .load
+            .to_vehicle_order(orientation == Orientation::Reversed);
+        if self.settings.continue_from_previous {
+            self.ends.insert(key, run.end_state);
+        }
+        Ok(WheelWearLoads {
+            y0_mm: load.y0_mm,
+            dy_mm: load.dy_mm,
+            wear_mg_per_m: load.wear_mg_per_m,
+            max_rail_curvature_per_mm: load.max_rail_curvature_per_mm,
+        })
+    }
+
+    /// The start state of a kind's run: its previous end when continuing, else none
+    /// (the steady curving state).
+    fn start_of(&self, key: &LoadKey) -> Option<&VehicleState> {
+        if self.settings.continue_from_previous {
+            self.ends.get(key)
+        } else {
+            None
+        }
+    }
+
     /// The tables of `orientation` in running order, built now if the current profiles
     /// have none yet. Forward wheelset w = vehicle wheels (2w, 2w+1); the reversed
     /// running wheelset w' is the vehicle's wheelset 3 − w' with its wheels swapped.
     fn tables_for(&mut self, orientation: Orientation) -> Result<[usize; 4], MileageError> {
-        let have = match orientation {
+        self.build_tables(&[orientation])?;
+        match orientation {
             Orientation::Forward => self.forward,
             Orientation::Reversed => self.reversed,
-        };
-        if let Some(ix) = have {
-            return Ok(ix);
         }
-        let mut ix = [0; 4];
-        for (w, slot) in ix.iter_mut().enumerate() {
-            let (l, r) = match orientation {
-                Orientation::Forward => (2 * w, 2 * w + 1),
-                Orientation::Reversed => (2 * (3 - w) + 1, 2 * (3 - w)),
-            };
-            let wheels = &self.wheels;
-            let same = self.tables.iter().position(|((bl, br), _)| {
-                wheels[*bl].z_mm() == wheels[l].z_mm() && wheels[*br].z_mm() == wheels[r].z_mm()
-            });
-            *slot = match same {
-                Some(k) => k,
-                None => {
-                    let t = build_table(
-                        &self.wheels[l],
-                        &self.wheels[r],
-                        &self.rail,
-                        &self.settings.track_geometry,
-                        &self.settings.material,
-                        &self.settings.table,
-                    )
-                    .map_err(|e| MileageError::Model(format!("contact table: {e}")))?;
-                    self.tables_built += 1;
-                    self.tables.push(((l, r), t));
-                    self.tables.len() - 1
-                }
-            };
-        }
-        match orientation {
-            Orientation::Forward => self.forward = Some(ix),
-            Orientation::Reversed => self.reversed = Some(ix),
-        }
-        Ok(ix)
+        .ok_or_else(|| MileageError::Model("contact tables missing after their build".into()))
     }
+
+    /// Builds the tables that `orientations` lack (on the section threads when there
+    /// are several), sharing one between wheelsets whose (left, right) profiles are equal.
+    fn build_tables(&mut self, orientations: &[Orientation]) -> Result<(), MileageError> {
+        let pair = |orientation: Orientation, w: usize| match orientation {
+            Orientation::Forward => (2 * w, 2 * w + 1),
+            Orientation::Reversed => (2 * (3 - w) + 1, 2 * (3 - w)),
+        };
+        let same = |ab, lr| same_profiles(&self.wheels, ab, lr);
+        let mut missing: Vec<(usize, usize)> = Vec::new();
+        let mut wanted: Vec<Orientation> = Vec::new();
+        for &o in orientations {
+            let have = match o {
+                Orientation::Forward => self.forward,
+                Orientation::Reversed => self.reversed,
+            };
+            if have.is_some() || wanted.contains(&o) {
+                continue;
+            }
+            wanted.push(o);
+            for w in 0..4 {
+                let lr = pair(o, w);
+                let built = self.tables.iter().any(|(k, _)| same(*k, lr));
+                if !built && !missing.iter().any(|k| same(*k, lr)) {
+                    missing.push(lr);
+                }
+            }
+        }
+        if wanted.is_empty() {
+            return Ok(());
+        }
+        let build = |&(l, r): &(usize, usize)| {
+            build_table(
+                &self.wheels[l],
+                &self.wheels[r],
+                &self.rail,
+                &self.settings.track_geometry,
+                &self.settings.material,
+                &self.settings.table,
+            )
+            .map_err(|e| MileageError::Model(format!("contact table: {e}")))
+        };
+        let built: Vec<Result<WheelsetContactTable, MileageError>> = match &self.pool {
+            Some(pool) if missing.len() > 1 => {
+                use rayon::prelude::*;
+                pool.install(|| missing.par_iter().map(build).collect())
+            }
+            _ => missing.iter().map(build).collect(),
+        };
+        for (lr, t) in missing.into_iter().zip(built) {
+            self.tables.push((lr, t?));
+            self.tables_built += 1;
+        }
+        for o in wanted {
+            let mut ix = [0; 4];
+            for (w, slot) in ix.iter_mut().enumerate() {
+                let lr = pair(o, w);
+                *slot = self
+                    .tables
+                    .iter()
+                    .position(|(ab, _)| same_profiles(&self.wheels, *ab, lr))
+                    .ok_or_else(|| MileageError::Model("a contact table was not built".into()))?;
+            }
+            match o {
+                Orientation::Forward => self.forward = Some(ix),
+                Orientation::Reversed => self.reversed = Some(ix),
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Whether the (left, right) wheels `ab` have the same profiles as `lr`: then they share
+/// one contact table.
+fn same_profiles(wheels: &[Profile], ab: (usize, usize), lr: (usize, usize)) -> bool {
+    wheels[ab.0].z_mm() == wheels[lr.0].z_mm() && wheels[ab.1].z_mm() == wheels[lr.1].z_mm()
 }
 
 impl SectionWearModel for DynamicsWearModel {
@@ -191,53 +328,54 @@ impl SectionWearModel for DynamicsWearModel {
         kind: &SectionKind,
         orientation: Orientation,
     ) -> Result<WheelWearLoads, MileageError> {
-        let Some(grid) = self.grid else {
-            return Err(MileageError::Model(
-                "wear load requested before the profiles were set".into(),
-            ));
-        };
-        let ix = self.tables_for(orientation)?;
-        let tables = ix.map(|k| &self.tables[k].1);
-        let section = kind.section(self.settings.section.distance_m);
+        self.grid()?;
         let key = (*kind, orientation);
-        let seed = self.seeds.get(&key).copied().unwrap_or(self.default_seed);
-        let input = SectionInput {
-            section: &section,
-            tables,
-            vehicle: &self.vehicle,
-            track: &self.settings.track,
-            wear_law: self.law.as_ref(),
-            shear_modulus_pa: self.shear_modulus_pa,
-            grid,
-            torque_nm: self.settings.torque_nm,
-            seed,
-        };
-        let start = if self.settings.continue_from_previous {
-            self.ends.get(&key)
-        } else {
-            None
-        };
-        let run = run_section(&input, &self.settings.section, start).map_err(|e| {
-            MileageError::Model(format!(
-                "section R = {} m, {:?}, {} km/h, {orientation:?}: {e}",
-                kind.radius_m().map_or("inf".to_string(), |r| r.to_string()),
-                kind.direction(),
-                kind.speed_kmh()
-            ))
-        })?;
-        self.section_runs += 1;
-        self.sampled_m += run.sampled_m;
-        if self.settings.continue_from_previous {
-            self.ends.insert(key, run.end_state.clone());
+        let ix = self.tables_for(orientation)?;
+        let section = kind.section(self.settings.section.distance_m);
+        let input = self.input_for(&section, &key, ix)?;
+        let run = run_section(&input, &self.settings.section, self.start_of(&key));
+        self.finish(key, run)
+    }
+
+    fn wear_loads(&mut self, keys: &[LoadKey]) -> Result<Vec<WheelWearLoads>, MileageError> {
+        if self.pool.is_none() || keys.len() < 2 {
+            return keys
+                .iter()
+                .map(|(kind, orientation)| self.wear_load(kind, *orientation))
+                .collect();
         }
-        let load = run
-            .load
-            .to_vehicle_order(orientation == Orientation::Reversed);
-        Ok(WheelWearLoads {
-            y0_mm: load.y0_mm,
-            dy_mm: load.dy_mm,
-            wear_mg_per_m: load.wear_mg_per_m,
-            max_rail_curvature_per_mm: load.max_rail_curvature_per_mm,
-        })
+        self.grid()?;
+        let orientations: Vec<Orientation> = keys.iter().map(|k| k.1).collect();
+        self.build_tables(&orientations)?;
+        let mut jobs = Vec::with_capacity(keys.len());
+        for key in keys {
+            let ix = self.tables_for(key.1)?;
+            jobs.push((*key, key.0.section(self.settings.section.distance_m), ix));
+        }
+        let runs: Vec<Result<SectionRun, SectionError>> = {
+            let this = &*self;
+            let inputs = jobs
+                .iter()
+                .map(|(key, section, ix)| this.input_for(section, key, *ix))
+                .collect::<Result<Vec<_>, _>>()?;
+            let run_all = || {
+                use rayon::prelude::*;
+                inputs
+                    .par_iter()
+                    .zip(&jobs)
+                    .map(|(input, (key, _, _))| {
+                        run_section(input, &this.settings.section, this.start_of(key))
+                    })
+                    .collect()
+            };
+            match &this.pool {
+                Some(pool) => pool.install(run_all),
+                None => run_all(),
+            }
+        };
+        jobs.into_iter()
+            .zip(runs)
+            .map(|((key, _, _), run)| self.finish(key, run))
+            .collect()
     }
 }

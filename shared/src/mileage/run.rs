@@ -37,6 +37,15 @@ pub trait SectionWearModel {
         kind: &SectionKind,
         orientation: Orientation,
     ) -> Result<WheelWearLoads, MileageError>;
+
+    /// The loads of several (kind, orientation) pairs with the same profiles, in the
+    /// order asked. A model may compute them concurrently; the results must not depend
+    /// on whether it does.
+    fn wear_loads(&mut self, keys: &[LoadKey]) -> Result<Vec<WheelWearLoads>, MileageError> {
+        keys.iter()
+            .map(|(kind, orientation)| self.wear_load(kind, *orientation))
+            .collect()
+    }
 }
 
 /// Numerical knobs and options of a wear-to-exhaustion run.
@@ -268,7 +277,7 @@ fn dimensions(p: &Profile, s: &MeasureSettings, wheel: usize) -> Result<Dimensio
 }
 
 /// A section kind run in one direction: what a load is cached under.
-type LoadKey = (SectionKind, Orientation);
+pub type LoadKey = (SectionKind, Orientation);
 
 struct CachedLoad {
     loads: WheelWearLoads,
@@ -631,29 +640,58 @@ fn loads_of(
     let Some(first) = profiles.first() else {
         return Err(MileageError::NoWheels);
     };
-    let mut step = StepWear::new(first.y0_mm(), first.dy_mm(), profiles.len(), first.len());
-    let mut fresh: Vec<(LoadKey, CachedLoad)> = Vec::new();
+    let reusable = |key: &LoadKey| {
+        cache
+            .get(key)
+            .filter(|c| max_moved_mm(profiles, &c.z_mm) <= settings.reuse_tolerance_mm)
+    };
+    let mut wanted: Vec<LoadKey> = Vec::new();
     for t in run.iter().filter(|t| t.metres > 0.0) {
         let key = (t.kind, t.orientation);
-        if let Some(c) = cache.get(&key)
-            && max_moved_mm(profiles, &c.z_mm) <= settings.reuse_tolerance_mm
-        {
-            step.add(&c.loads, t.metres * share)?;
-            continue;
+        if reusable(&key).is_none() && !wanted.contains(&key) {
+            wanted.push(key);
         }
-        if fresh.is_empty() {
-            model.set_profiles(profiles)?;
-        }
-        let loads = model.wear_load(&t.kind, t.orientation)?;
-        step.add(&loads, t.metres * share)?;
-        fresh.push((
-            key,
-            CachedLoad {
-                loads,
-                z_mm: profiles.iter().map(|p| p.z_mm().to_vec()).collect(),
-            },
-        ));
     }
+    let computed = if wanted.is_empty() {
+        Vec::new()
+    } else {
+        model.set_profiles(profiles)?;
+        model.wear_loads(&wanted)?
+    };
+    if computed.len() != wanted.len() {
+        return Err(MileageError::Model(format!(
+            "{} wear loads asked, {} returned",
+            wanted.len(),
+            computed.len()
+        )));
+    }
+    // Summed in the run's order whichever loads were computed, so the step is the same
+    // for any split between computed and reused ones.
+    let mut step = StepWear::new(first.y0_mm(), first.dy_mm(), profiles.len(), first.len());
+    for t in run.iter().filter(|t| t.metres > 0.0) {
+        let key = (t.kind, t.orientation);
+        let loads = match wanted.iter().position(|k| *k == key) {
+            Some(i) => &computed[i],
+            None => reusable(&key).map(|c| &c.loads).ok_or_else(|| {
+                MileageError::Model("a wear load neither computed nor reusable".into())
+            })?,
+        };
+        step.add(loads, t.metres * share)?;
+    }
+    let z_mm: Vec<Vec<f64>> = profiles.iter().map(|p| p.z_mm().to_vec()).collect();
+    let fresh = wanted
+        .into_iter()
+        .zip(computed)
+        .map(|(key, loads)| {
+            (
+                key,
+                CachedLoad {
+                    loads,
+                    z_mm: z_mm.clone(),
+                },
+            )
+        })
+        .collect();
     Ok((step, fresh))
 }
 

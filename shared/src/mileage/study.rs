@@ -29,6 +29,10 @@ pub struct Study {
     pub rail: Profile,
     pub model: WearModelSettings,
     pub mileage: MileageSettings,
+    /// Threads for the section runs of one wear update (default 1). Not physics: the
+    /// results are bit for bit the same for any count; a sweep's workers keep 1, as
+    /// they already run one process per core.
+    pub threads: usize,
 }
 
 impl Default for Study {
@@ -39,6 +43,7 @@ impl Default for Study {
             rail: Profile::uic60(),
             model: WearModelSettings::default(),
             mileage: MileageSettings::default(),
+            threads: 1,
         }
     }
 }
@@ -84,6 +89,7 @@ impl Study {
             rail: load_profile(&s.rail_profile(), ProfileKind::Rail)?,
             model,
             mileage,
+            threads: 1,
         })
     }
 
@@ -131,6 +137,7 @@ impl Study {
             seeds,
             default_seed,
         )?;
+        model.set_threads(self.threads)?;
         let wheels = vec![self.wheel.clone(); 8];
         let r = wear_to_exhaustion(&mut model, &wheels, &self.mileage, lengths)?;
         Ok((
@@ -578,6 +585,23 @@ mod tests {
         let c = realize_study(&study, &sc, s, 12).unwrap();
         assert_ne!(a.result.final_z_mm, c.result.final_z_mm);
         assert_eq!(a.seed, 11);
+    }
+
+    #[test]
+    fn section_runs_on_several_threads_give_the_same_realization_bit_for_bit() {
+        // Two wear steps of the paper scenario: 22 and 7 section runs, 8 contact tables
+        // per step, on 1 and on 3 threads (more threads than this machine may have cores).
+        let sc = Scenario::paper();
+        let mut study = Study::from_scenario(&sc).unwrap();
+        study.mileage.distance_cap_km = 3000.0;
+        let s = study.vehicle_stiffness_mn_per_m();
+        let one = realize_study(&study, &sc, s, 5).unwrap();
+        study.threads = 3;
+        let three = realize_study(&study, &sc, s, 5).unwrap();
+        assert_eq!(one, three);
+        assert!(one.cost.section_runs >= 20, "{:?}", one.cost);
+        assert_eq!(one.result.steps.len(), 2);
+        assert!(one.cost.tables_built >= 8, "{:?}", one.cost);
     }
 
     #[test]
