@@ -56,6 +56,21 @@ fn simulate_line_json_reports_an_interpolated_mileage_and_its_governing_conditio
             assert!(s["worst"][k].as_f64().is_some(), "{k} missing in {s}");
         }
     }
+    // The deepest update is reported, per step and for the run; the paper study's
+    // fast wear takes updates far deeper than 0.05 mm, and the run says so on stderr.
+    let deepest = v["max_update_depth_mm"]
+        .as_f64()
+        .expect("max_update_depth_mm");
+    let per_step_max = per_step
+        .iter()
+        .map(|s| s["max_update_depth_mm"].as_f64().expect("per-step depth"))
+        .fold(0.0, f64::max);
+    assert_eq!(deepest, per_step_max);
+    assert!(deepest > 0.05, "{deepest} mm");
+    assert!(
+        stderr.contains("profile updates wore up to") && stderr.contains("--update-tolerance-mm"),
+        "no coarse-update warning in: {stderr}"
+    );
     // One CSV per step plus the new profiles, 8 wheel columns.
     let csv =
         std::fs::read_to_string(out.join(format!("step_{steps:04}.csv"))).expect("last step CSV");

@@ -81,6 +81,7 @@ pub fn result_json(r: &MileageResult) -> Value {
                 "updates": s.updates,
                 "update_bound_hit": s.update_bound_hit,
                 "updates_rejected": s.updates_rejected,
+                "max_update_depth_mm": s.max_update_depth_mm,
             })
         })
         .collect();
@@ -92,6 +93,7 @@ pub fn result_json(r: &MileageResult) -> Value {
         "capped": r.capped,
         "distance_km": r.distance_km,
         "steps": r.steps.len(),
+        "max_update_depth_mm": r.deepest_update().map(|(d, _)| d),
         "initial": dims_json(&worst(&r.initial)),
         "per_step": per_step,
     })

@@ -213,6 +213,11 @@ pub struct StepRecord {
     /// shorter.
     #[serde(default)]
     pub updates_rejected: usize,
+    /// Deepest wear that one profile update of the step removed from any wheel, mm
+    /// along the profile normal (smoothed). What decides whether the loop has
+    /// converged in its update length: see [`COARSE_UPDATE_DEPTH_MM`].
+    #[serde(default)]
+    pub max_update_depth_mm: f64,
     /// Every wheel's heights after the step, when `keep_profiles` is set.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub profiles_z_mm: Option<Vec<Vec<f64>>>,
@@ -221,6 +226,13 @@ pub struct StepRecord {
 fn one() -> usize {
     1
 }
+
+/// Profile updates deeper than this (mm along the normal) leave μ short of the value
+/// that shorter updates converge to: on the curvy R 400 m test line 0.05 mm updates
+/// still gave ≈ 40 % less than 0.01 mm ones, on the paper study 0.1 mm gave 53 599 km
+/// against 72 944 km with error control at 0.03 mm (issue 4). Runs with deeper
+/// updates say so ([`MileageResult::coarse_update_warning`]).
+pub const COARSE_UPDATE_DEPTH_MM: f64 = 0.05;
 
 /// Wheel heights at one snapshot distance (interpolated between steps).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -260,6 +272,31 @@ impl MileageResult {
     /// the cap ended the run (a lower bound, flagged by `capped`).
     pub fn mileage_or_cap_km(&self) -> f64 {
         self.mileage_km.unwrap_or(self.distance_km)
+    }
+
+    /// The deepest single profile update of the run, mm along the normal, and the step
+    /// it was in (1-based); `None` before the first step.
+    pub fn deepest_update(&self) -> Option<(f64, usize)> {
+        self.steps
+            .iter()
+            .map(|s| (s.max_update_depth_mm, s.step))
+            .max_by(|a, b| a.0.total_cmp(&b.0))
+    }
+
+    /// A warning for the user when an update went deeper than
+    /// [`COARSE_UPDATE_DEPTH_MM`]: the mileage is then not converged in the update
+    /// length, and the message says how to check it. (An error-controlled run judges
+    /// its updates by their error instead; `simulate` does not warn there.)
+    pub fn coarse_update_warning(&self) -> Option<String> {
+        let (depth, step) = self.deepest_update()?;
+        (depth > COARSE_UPDATE_DEPTH_MM).then(|| {
+            format!(
+                "profile updates wore up to {depth:.3} mm along the normal in one go \
+                 (step {step}); above {COARSE_UPDATE_DEPTH_MM} mm the mileage comes out \
+                 short of its converged value (2–5× on the paper study): check it with \
+                 --update-tolerance-mm 0.01 or --max-update-depth-mm 0.01"
+            )
+        })
     }
 }
 
@@ -406,7 +443,9 @@ pub fn wear_to_exhaustion(
             if bound > 0.0 && update.normal_depth_mm > bound {
                 if !last_allowed {
                     // Wear is linear in distance at fixed loads: a share of the rest
-                    // reaches the bound (smoothed again, as it is not linear).
+                    // reaches the bound (smoothed again, as it is not linear; the
+                    // smoothed depth can then exceed the bound by up to a third, but
+                    // rescaling again chases the arc push's own depth, not the wear).
                     let f = bound / update.normal_depth_mm;
                     step.scale(f);
                     update = smooth_step(&current, &step, &design, settings)?;
@@ -537,6 +576,7 @@ pub fn wear_to_exhaustion(
             updates: totals.updates,
             update_bound_hit: totals.update_bound_hit,
             updates_rejected: totals.rejected,
+            max_update_depth_mm: totals.deepest_update_mm,
             profiles_z_mm: settings
                 .keep_profiles
                 .then(|| current.iter().map(|p| p.z_mm().to_vec()).collect()),
@@ -744,6 +784,7 @@ struct StepTotals {
     updates: usize,
     update_bound_hit: bool,
     rejected: usize,
+    deepest_update_mm: f64,
     dims: Vec<Dimensions>,
 }
 
@@ -760,6 +801,7 @@ impl StepTotals {
             updates: 0,
             update_bound_hit: false,
             rejected: 0,
+            deepest_update_mm: 0.0,
             dims: Vec::new(),
         }
     }
@@ -773,6 +815,7 @@ impl StepTotals {
         self.excess_left = self.excess_left.max(u.excess_left);
         self.excess_before = self.excess_before.max(u.excess_before);
         self.updates += 1;
+        self.deepest_update_mm = self.deepest_update_mm.max(u.normal_depth_mm);
     }
 }
 
@@ -1004,9 +1047,33 @@ mod tests {
                 b.updates
             );
             assert!(!b.update_bound_hit);
+            // The deepest update is recorded; it is the bound's share of the step,
+            // smoothed again (measured up to 17 % deeper than the bound here).
+            assert!(
+                b.max_update_depth_mm > 0.0 && b.max_update_depth_mm <= bound * 1.25,
+                "step {}: {} mm",
+                b.step,
+                b.max_update_depth_mm
+            );
             prev = z.clone();
         }
         assert!(split.steps.iter().any(|s| s.updates >= 2));
+        let (deepest, _) = plain.deepest_update().unwrap();
+        assert!(deepest > bound, "{deepest} mm");
+        // 0.1 mm is still coarse: both runs warn, and name the deepest update.
+        let w = split.coarse_update_warning().unwrap();
+        let (d, k) = split.deepest_update().unwrap();
+        assert!(
+            w.contains(&format!("{d:.3} mm")) && w.contains(&format!("step {k}")),
+            "{w}"
+        );
+        assert!(plain.coarse_update_warning().is_some());
+        // Updates within the threshold do not.
+        let mut fine = split.clone();
+        for s in &mut fine.steps {
+            s.max_update_depth_mm = COARSE_UPDATE_DEPTH_MM;
+        }
+        assert!(fine.coarse_update_warning().is_none());
         assert!(m_split.calls > m_plain.calls);
         let (ma, mb) = (plain.mileage_km.unwrap(), split.mileage_km.unwrap());
         assert!((ma - mb).abs() < 0.02 * ma, "{ma} vs {mb}");
