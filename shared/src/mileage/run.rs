@@ -680,17 +680,21 @@ fn loads_of(
     let Some(first) = profiles.first() else {
         return Err(MileageError::NoWheels);
     };
-    let reusable = |key: &LoadKey| {
-        cache
-            .get(key)
-            .filter(|c| max_moved_mm(profiles, &c.z_mm) <= settings.reuse_tolerance_mm)
-    };
+    // Per length of the run: its cached loads, or its place among the loads to compute.
     let mut wanted: Vec<LoadKey> = Vec::new();
+    let mut plan: Vec<(f64, Result<&WheelWearLoads, usize>)> = Vec::new();
     for t in run.iter().filter(|t| t.metres > 0.0) {
         let key = (t.kind, t.orientation);
-        if reusable(&key).is_none() && !wanted.contains(&key) {
-            wanted.push(key);
-        }
+        let source = match cache.get(&key) {
+            Some(c) if max_moved_mm(profiles, &c.z_mm) <= settings.reuse_tolerance_mm => {
+                Ok(&c.loads)
+            }
+            _ => Err(wanted.iter().position(|k| *k == key).unwrap_or_else(|| {
+                wanted.push(key);
+                wanted.len() - 1
+            })),
+        };
+        plan.push((t.metres, source));
     }
     let computed = if wanted.is_empty() {
         Vec::new()
@@ -708,15 +712,12 @@ fn loads_of(
     // Summed in the run's order whichever loads were computed, so the step is the same
     // for any split between computed and reused ones.
     let mut step = StepWear::new(first.y0_mm(), first.dy_mm(), profiles.len(), first.len());
-    for t in run.iter().filter(|t| t.metres > 0.0) {
-        let key = (t.kind, t.orientation);
-        let loads = match wanted.iter().position(|k| *k == key) {
-            Some(i) => &computed[i],
-            None => reusable(&key).map(|c| &c.loads).ok_or_else(|| {
-                MileageError::Model("a wear load neither computed nor reusable".into())
-            })?,
+    for (metres, source) in plan {
+        let loads = match source {
+            Ok(cached) => cached,
+            Err(i) => &computed[i],
         };
-        step.add(loads, t.metres * share)?;
+        step.add(loads, metres * share)?;
     }
     let z_mm: Vec<Vec<f64>> = profiles.iter().map(|p| p.z_mm().to_vec()).collect();
     let fresh = wanted
