@@ -117,8 +117,13 @@ pub fn run(args: OptimizeArgs) -> Result<()> {
         max_evaluations: args.max_evaluations.unwrap_or(d.max_evaluations),
         ..d
     };
+    // The first evaluation whose updates were too coarse to trust its mileage.
+    let mut coarse: Option<(String, [f64; 2])> = None;
     let r = maximize(&domain, start, &settings, |s| {
         let (res, _) = study.run_line(&sections, s, args.seed)?;
+        if study.mileage.update_tolerance_mm == 0.0 && coarse.is_none() {
+            coarse = res.coarse_update_warning().map(|w| (w, s));
+        }
         tracing::info!(
             sx = s[0],
             sy = s[1],
@@ -127,6 +132,13 @@ pub fn run(args: OptimizeArgs) -> Result<()> {
         );
         Ok::<f64, wheelwear::mileage::MileageError>(res.mileage_or_cap_km())
     })?;
+    if let Some((w, s)) = coarse {
+        tracing::warn!(
+            "at s = ({:.3}, {:.3}) MN/m (the first evaluation that did): {w}",
+            s[0],
+            s[1]
+        );
+    }
     if args.json {
         println!(
             "{}",

@@ -205,6 +205,13 @@ fn optimize_line_mode_still_runs_eq11_on_the_line() {
     assert_eq!(v["evaluations"], 1);
     let m = v["mileage_km"].as_f64().unwrap();
     assert!(m > 0.0 && m.is_finite(), "{m}");
+    // The plain 1500 km loop wears up to ≈ 0.18 mm per update on this line: the search
+    // says its mileages are not converged in the update length.
+    assert!(
+        stderr.contains("the first evaluation that did")
+            && stderr.contains("--update-tolerance-mm"),
+        "no coarse-update warning in: {stderr}"
+    );
 }
 
 #[test]
