@@ -121,8 +121,8 @@ pub fn run(args: OptimizeArgs) -> Result<()> {
     let mut coarse: Option<(String, [f64; 2])> = None;
     let r = maximize(&domain, start, &settings, |s| {
         let (res, _) = study.run_line(&sections, s, args.seed)?;
-        if study.mileage.update_tolerance_mm == 0.0 && coarse.is_none() {
-            coarse = res.coarse_update_warning().map(|w| (w, s));
+        if coarse.is_none() {
+            coarse = res.coarse_update_warning(&study.mileage).map(|w| (w, s));
         }
         tracing::info!(
             sx = s[0],

@@ -156,10 +156,7 @@ pub fn run(args: SimulateArgs) -> Result<()> {
     if let Some(dir) = &args.profiles_out {
         write_profiles(dir, &study, &result)?;
     }
-    // An error-controlled run judges its updates by their error, not their depth.
-    if study.mileage.update_tolerance_mm == 0.0
-        && let Some(w) = result.coarse_update_warning()
-    {
+    if let Some(w) = result.coarse_update_warning(&study.mileage) {
         tracing::warn!("{w}");
     }
     let mut j = result_json(&result);

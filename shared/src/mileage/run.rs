@@ -285,9 +285,12 @@ impl MileageResult {
 
     /// A warning for the user when an update went deeper than
     /// [`COARSE_UPDATE_DEPTH_MM`]: the mileage is then not converged in the update
-    /// length, and the message says how to check it. (An error-controlled run judges
-    /// its updates by their error instead; `simulate` does not warn there.)
-    pub fn coarse_update_warning(&self) -> Option<String> {
+    /// length, and the message says how to check it. None for a run with error control
+    /// (`settings.update_tolerance_mm` > 0): it judges its updates by their error.
+    pub fn coarse_update_warning(&self, settings: &MileageSettings) -> Option<String> {
+        if settings.update_tolerance_mm > 0.0 {
+            return None;
+        }
         let (depth, step) = self.deepest_update()?;
         (depth > COARSE_UPDATE_DEPTH_MM).then(|| {
             format!(
@@ -1062,19 +1065,25 @@ mod tests {
         let (deepest, _) = plain.deepest_update().unwrap();
         assert!(deepest > bound, "{deepest} mm");
         // 0.1 mm is still coarse: both runs warn, and name the deepest update.
-        let w = split.coarse_update_warning().unwrap();
+        let w = split.coarse_update_warning(&keep).unwrap();
         let (d, k) = split.deepest_update().unwrap();
         assert!(
             w.contains(&format!("{d:.3} mm")) && w.contains(&format!("step {k}")),
             "{w}"
         );
-        assert!(plain.coarse_update_warning().is_some());
+        assert!(plain.coarse_update_warning(&keep).is_some());
         // Updates within the threshold do not.
         let mut fine = split.clone();
         for s in &mut fine.steps {
             s.max_update_depth_mm = COARSE_UPDATE_DEPTH_MM;
         }
-        assert!(fine.coarse_update_warning().is_none());
+        assert!(fine.coarse_update_warning(&keep).is_none());
+        // An error-controlled run is judged by its error, not its depth.
+        let controlled = MileageSettings {
+            update_tolerance_mm: 0.01,
+            ..keep.clone()
+        };
+        assert!(plain.coarse_update_warning(&controlled).is_none());
         assert!(m_split.calls > m_plain.calls);
         let (ma, mb) = (plain.mileage_km.unwrap(), split.mileage_km.unwrap());
         assert!((ma - mb).abs() < 0.02 * ma, "{ma} vs {mb}");
