@@ -1028,6 +1028,84 @@ mod tests {
     }
 
     #[test]
+    fn the_swapped_wheelsets_table_is_the_mirror_image_of_the_built_one() {
+        // Two different wheels: S1002 and one with a 0.4 mm hollow on its tread. The
+        // reversed vehicle needs (b, a) for every (a, b); the mirror must give it.
+        let a = Profile::s1002();
+        let z: Vec<f64> = (0..a.len())
+            .map(|i| {
+                let u = (a.y0_mm() + i as f64 * a.dy_mm() - 5.0) / 12.0;
+                a.z_mm()[i]
+                    - if u.abs() < 1.0 {
+                        0.4 * (1.0 - u * u).powi(2)
+                    } else {
+                        0.0
+                    }
+            })
+            .collect();
+        let b = a.with_heights(z).unwrap();
+        let build = |l: &Profile, r: &Profile| {
+            build_table(
+                l,
+                r,
+                &Profile::uic60(),
+                &TrackGeometry::default(),
+                &Material::default(),
+                &TableSettings::default(),
+            )
+            .unwrap()
+        };
+        let (ab, ba) = (build(&a, &b), build(&b, &a));
+        let m = ab.mirrored().unwrap();
+        assert_eq!(m.mirrored().unwrap(), ab, "mirroring twice is the identity");
+        assert_eq!(
+            (m.first_shift_mm(), m.step_mm()),
+            (ba.first_shift_mm(), ba.step_mm())
+        );
+        // The solver itself is left/right symmetric to the tolerance of the symmetry
+        // test above (its iterations start from mirrored guesses).
+        let tol = 1e-4;
+        let mut worst = 0.0f64;
+        for (p, q) in m.states().iter().zip(ba.states()) {
+            for (x, y) in [
+                (p.left.wheel_y_mm, q.left.wheel_y_mm),
+                (p.right.wheel_y_mm, q.right.wheel_y_mm),
+                (p.left.rolling_radius_mm, q.left.rolling_radius_mm),
+                (p.right.contact_angle_rad, q.right.contact_angle_rad),
+                (p.left.b_mm_per_cbrt_n, q.left.b_mm_per_cbrt_n),
+                (p.left_flange.gap_mm, q.left_flange.gap_mm),
+                (
+                    p.right_flange.contact.wheel_y_mm,
+                    q.right_flange.contact.wheel_y_mm,
+                ),
+                (p.roll_rad, q.roll_rad),
+                (p.rise_mm, q.rise_mm),
+            ] {
+                worst = worst.max((x - y).abs());
+            }
+        }
+        assert!(worst < tol, "largest difference {worst}");
+        // And the two wheels really differ, so the test can tell a swap from none.
+        let centred = |t: &WheelsetContactTable| state_at(t, 0.0);
+        assert!((centred(&ab).left.wheel_y_mm - centred(&ab).right.wheel_y_mm).abs() > 0.5);
+        // An asymmetric shift range has no mirror on the same grid.
+        let lopsided = TableSettings {
+            first_shift_mm: -10.0,
+            ..TableSettings::default()
+        };
+        let t = build_table(
+            &a,
+            &b,
+            &Profile::uic60(),
+            &TrackGeometry::default(),
+            &Material::default(),
+            &lopsided,
+        )
+        .unwrap();
+        assert!(t.mirrored().is_none());
+    }
+
+    #[test]
     fn flange_contact_sits_on_the_70_degree_flank_once_the_flange_overlaps() {
         let (t, _) = standard();
         let st = state_at(&t, 9.0);

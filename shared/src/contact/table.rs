@@ -118,6 +118,39 @@ impl WheelsetContactTable {
         self.first_shift_mm + self.step_mm * (self.states.len() - 1) as f64
     }
 
+    /// The table of the same wheelset with its two wheels exchanged (the left wheel's
+    /// profile now on the right): on a track that is its own mirror image (both rails
+    /// alike, as [`super::geometry`] builds it) that wheelset at shift s is this one at
+    /// −s seen in a mirror, so its state is this table's state at −s with left and right
+    /// exchanged and the roll reversed (positions, angles and curvatures are in each
+    /// wheel's and rail's own coordinates and do not change sign). `None` unless the
+    /// shifts are symmetric about zero. The reversed vehicle runs on such tables: half the
+    /// builds.
+    pub fn mirrored(&self) -> Option<Self> {
+        let symmetric = (self.first_shift_mm + self.last_shift_mm()).abs() <= 1e-9 * self.step_mm;
+        if !symmetric {
+            return None;
+        }
+        let states = self
+            .states
+            .iter()
+            .rev()
+            .map(|s| WheelsetContactState {
+                left: s.right,
+                right: s.left,
+                left_flange: s.right_flange,
+                right_flange: s.left_flange,
+                roll_rad: -s.roll_rad,
+                rise_mm: s.rise_mm,
+            })
+            .collect();
+        Some(Self {
+            first_shift_mm: self.first_shift_mm,
+            step_mm: self.step_mm,
+            states,
+        })
+    }
+
     pub fn step_mm(&self) -> f64 {
         self.step_mm
     }

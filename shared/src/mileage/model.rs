@@ -1,6 +1,7 @@
 //! The dynamics behind [`SectionWearModel`]: contact tables of the current profiles
 //! (built when a load is first computed with them, shared between wheelsets whose
-//! profiles are equal), then
+//! profiles are equal; the reversed vehicle's, whose wheelsets have their wheels
+//! exchanged, are the mirror images of the forward ones), then
 //! one run of the vehicle–track model per section kind and direction
 //! ([`crate::wear::section::run_section`]), mapped onto the vehicle's wheels. The runs
 //! of one load set, and the tables they need, may be shared out over a thread pool
@@ -230,7 +231,9 @@ impl DynamicsWearModel {
     }
 
     /// Builds the tables that `orientations` lack (on the section threads when there
-    /// are several), sharing one between wheelsets whose (left, right) profiles are equal.
+    /// are several), sharing one between wheelsets whose (left, right) profiles are
+    /// equal, and mirroring the table of (a, b) for (b, a) (`WheelsetContactTable::
+    /// mirrored`: equal to 1e-4 in every quantity, half the builds).
     fn build_tables(&mut self, orientations: &[Orientation]) -> Result<(), MileageError> {
         let pair = |orientation: Orientation, w: usize| match orientation {
             Orientation::Forward => (2 * w, 2 * w + 1),
@@ -270,16 +273,46 @@ impl DynamicsWearModel {
             )
             .map_err(|e| MileageError::Model(format!("contact table: {e}")))
         };
-        let built: Vec<Result<WheelsetContactTable, MileageError>> = match &self.pool {
-            Some(pool) if missing.len() > 1 => {
-                use rayon::prelude::*;
-                pool.install(|| missing.par_iter().map(build).collect())
+        // A pair whose swap is built (or about to be) is that table's mirror image.
+        let swapped = |(l, r): (usize, usize)| (r, l);
+        let mut to_build: Vec<(usize, usize)> = Vec::new();
+        let mut to_mirror: Vec<(usize, usize)> = Vec::new();
+        for lr in missing {
+            let sw = swapped(lr);
+            let have = self.tables.iter().any(|(k, _)| same(*k, sw))
+                || to_build.iter().any(|k| same(*k, sw));
+            if have {
+                to_mirror.push(lr);
+            } else {
+                to_build.push(lr);
             }
-            _ => missing.iter().map(build).collect(),
+        }
+        let built: Vec<Result<WheelsetContactTable, MileageError>> = match &self.pool {
+            Some(pool) if to_build.len() > 1 => {
+                use rayon::prelude::*;
+                pool.install(|| to_build.par_iter().map(build).collect())
+            }
+            _ => to_build.iter().map(build).collect(),
         };
-        for (lr, t) in missing.into_iter().zip(built) {
+        for (lr, t) in to_build.into_iter().zip(built) {
             self.tables.push((lr, t?));
             self.tables_built += 1;
+        }
+        for lr in to_mirror {
+            let sw = swapped(lr);
+            let mirror = self
+                .tables
+                .iter()
+                .find(|(k, _)| same_profiles(&self.wheels, *k, sw))
+                .and_then(|(_, t)| t.mirrored());
+            let t = match mirror {
+                Some(t) => t,
+                None => {
+                    self.tables_built += 1;
+                    build(&lr)?
+                }
+            };
+            self.tables.push((lr, t));
         }
         for o in wanted {
             let mut ix = [0; 4];
