@@ -242,7 +242,18 @@ impl DynamicsWearModel {
         let same = |ab, lr| same_profiles(&self.wheels, ab, lr);
         let mut missing: Vec<(usize, usize)> = Vec::new();
         let mut wanted: Vec<Orientation> = Vec::new();
-        for &o in orientations {
+        // Forward first, and always with the reversed: the forward tables are built and
+        // the reversed ones mirrored from them whatever order the loads are asked in, so
+        // the tables (equal only to 1e-4 to built ones) and the results do not depend on
+        // that order or on the thread count.
+        let mut order = Vec::new();
+        if !orientations.is_empty() {
+            order.push(Orientation::Forward);
+        }
+        if orientations.contains(&Orientation::Reversed) {
+            order.push(Orientation::Reversed);
+        }
+        for o in order {
             let have = match o {
                 Orientation::Forward => self.forward,
                 Orientation::Reversed => self.reversed,
@@ -410,5 +421,67 @@ impl SectionWearModel for DynamicsWearModel {
             .zip(runs)
             .map(|((key, _, _), run)| self.finish(key, run))
             .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::track::section::CurveDirection;
+
+    /// S1002 with a tread hollow of `depth_mm` (a different wheel for every depth).
+    fn hollowed(depth_mm: f64) -> Profile {
+        let p = Profile::s1002();
+        let z = (0..p.len())
+            .map(|i| {
+                let u = (p.y0_mm() + i as f64 * p.dy_mm() - 5.0) / 12.0;
+                p.z_mm()[i]
+                    - if u.abs() < 1.0 {
+                        depth_mm * (1.0 - u * u).powi(2)
+                    } else {
+                        0.0
+                    }
+            })
+            .collect();
+        p.with_heights(z).unwrap()
+    }
+
+    #[test]
+    fn the_loads_do_not_depend_on_the_order_the_directions_are_asked_in() {
+        // Eight different wheels, so every reversed table is a mirror of a forward one.
+        // Whichever direction comes first, the forward tables are built and the reversed
+        // mirrored, so both orders give the same loads bit for bit.
+        let wheels: Vec<Profile> = (0..8).map(|k| hollowed(0.05 * (k + 1) as f64)).collect();
+        let mut settings = WearModelSettings::default();
+        settings.section.distance_m = 60.0;
+        settings.section.convergence_tolerance = 0.0;
+        let kind = Section {
+            length_m: 100.0,
+            radius_m: Some(600.0),
+            direction: CurveDirection::Right,
+            cant_mm: 100.0,
+            speed_kmh: 80.0,
+        }
+        .kind();
+        let loads = |first: Orientation, second: Orientation| {
+            let mut m = DynamicsWearModel::new(
+                VehicleParams::default(),
+                Profile::uic60(),
+                settings.clone(),
+                BTreeMap::new(),
+                7,
+            )
+            .unwrap();
+            m.set_profiles(&wheels).unwrap();
+            let a = m.wear_load(&kind, first).unwrap();
+            let b = m.wear_load(&kind, second).unwrap();
+            assert_eq!(m.tables_built, 4, "the reversed tables are mirrored");
+            (a, b)
+        };
+        let (f1, r1) = loads(Orientation::Forward, Orientation::Reversed);
+        let (r2, f2) = loads(Orientation::Reversed, Orientation::Forward);
+        assert_eq!(f1, f2);
+        assert_eq!(r1, r2);
+        assert!(f1.wheel_total_mg_per_m(0) > 0.0);
     }
 }

@@ -589,8 +589,9 @@ mod tests {
 
     #[test]
     fn section_runs_on_several_threads_give_the_same_realization_bit_for_bit() {
-        // Two wear steps of the paper scenario: 22 and 7 section runs, 8 contact tables
-        // per step, on 1 and on 3 threads (more threads than this machine may have cores).
+        // Two wear steps of the paper scenario: 22 and 7 section runs on 1 and on 3
+        // threads (more threads than this machine may have cores); one contact table for
+        // the new wheels, then the 4 forward wheelsets' (the reversed ones mirrored).
         let sc = Scenario::paper();
         let mut study = Study::from_scenario(&sc).unwrap();
         study.mileage.distance_cap_km = 3000.0;
@@ -601,7 +602,7 @@ mod tests {
         assert_eq!(one, three);
         assert!(one.cost.section_runs >= 20, "{:?}", one.cost);
         assert_eq!(one.result.steps.len(), 2);
-        assert!(one.cost.tables_built >= 8, "{:?}", one.cost);
+        assert_eq!(one.cost.tables_built, 5, "{:?}", one.cost);
     }
 
     #[test]
