@@ -10,6 +10,7 @@ use super::{
     ReportFiles, ReportInputs, ReportSettings, ReportSummary, SampleCounts, grids_from_fields,
     write_report,
 };
+use crate::mileage::run::COARSE_UPDATE_DEPTH_MM;
 use crate::network::semi_markov::OperationProcess;
 use crate::protocol::SampleRecord;
 use crate::scenario::Scenario;
@@ -149,6 +150,7 @@ pub fn inputs_from_sweep(dir: &Path) -> Result<ReportInputs, ReportError> {
     ];
     if let Ok(s) = &scenario {
         scenario_table.push(("wear step ΔS, km".into(), s.sweep.wear_step_km.to_string()));
+        scenario_table.push(("profile updates".into(), updates_label(&s.sweep)));
         scenario_table.push((
             "states of the operation process".into(),
             s.operation.states.len().to_string(),
@@ -184,7 +186,17 @@ pub fn inputs_from_sweep(dir: &Path) -> Result<ReportInputs, ReportError> {
             failed,
         }),
         scenario_table,
-        notes: notes(search.as_ref(), &map_source),
+        notes: {
+            let mut n = notes(search.as_ref(), &map_source);
+            if let Some(w) = scenario
+                .as_ref()
+                .ok()
+                .and_then(|s| coarse_updates_note(&s.sweep))
+            {
+                n.push(w);
+            }
+            n
+        },
     };
     Ok(ReportInputs {
         summary,
@@ -239,6 +251,47 @@ fn map_fields(
         .records;
     let src_fields = output::fields(&src_plan, &src_records);
     Ok((src.display().to_string(), on_grid(&src_plan, &src_fields)))
+}
+
+/// How the sweep's realizations update the profiles within a wear step.
+fn updates_label(sweep: &crate::scenario::SweepSpec) -> String {
+    if sweep.update_tolerance_mm > 0.0 {
+        format!(
+            "error-controlled, {} mm per update",
+            sweep.update_tolerance_mm
+        )
+    } else if sweep.max_update_depth_mm > 0.0 {
+        format!(
+            "at most {} mm deep each (loads recomputed)",
+            sweep.max_update_depth_mm
+        )
+    } else {
+        "one per step (the paper's plain loop)".into()
+    }
+}
+
+/// A caution for the report when the sweep's profile updates are of the kind that left
+/// μ short of its converged value in every measurement of issue 4 (plain steps, or a
+/// depth bound coarser than [`COARSE_UPDATE_DEPTH_MM`]); `None` when they are not.
+/// The samples do not record how deep their updates went, so this judges the settings.
+fn coarse_updates_note(sweep: &crate::scenario::SweepSpec) -> Option<String> {
+    let bound = sweep.max_update_depth_mm;
+    if sweep.update_tolerance_mm > 0.0 || (bound > 0.0 && bound <= COARSE_UPDATE_DEPTH_MM) {
+        return None;
+    }
+    let how = if bound > 0.0 {
+        format!("updates up to {bound} mm deep")
+    } else {
+        format!("one profile update per {} km step", sweep.wear_step_km)
+    };
+    Some(format!(
+        "Numerics: the realizations wore their profiles in {how}, without error control. \
+         Updates deeper than {COARSE_UPDATE_DEPTH_MM} mm along the profile normal leave μ \
+         short of the value that shorter updates converge to, several-fold on tight-curve \
+         service (README, \"Step size matters on tight curves\"). Before reading an \
+         optimum off these maps, check it with sweep.update_tolerance_mm = 0.01 or \
+         sweep.max_update_depth_mm = 0.01, or a shorter sweep.wear_step_km."
+    ))
 }
 
 /// The key remarks of `index.html`: what the marked optimum is, the stop reason and the
@@ -390,6 +443,31 @@ mod tests {
         DirPoints, StochasticSettings, maximize_expected, run_pending_in_process,
     };
     use crate::sweep::{RealizerConfig, SweepSpec, TrivialRealizer};
+
+    #[test]
+    fn the_report_cautions_against_coarse_profile_updates_and_only_against_them() {
+        let plain = Scenario::paper().sweep;
+        let n = coarse_updates_note(&plain).expect("the paper's plain loop is coarse");
+        assert!(
+            n.contains("one profile update per 1500 km step") && n.contains("0.05 mm"),
+            "{n}"
+        );
+        assert_eq!(
+            updates_label(&plain),
+            "one per step (the paper's plain loop)"
+        );
+        let mut bounded = plain.clone();
+        bounded.max_update_depth_mm = 0.4;
+        let n = coarse_updates_note(&bounded).expect("0.4 mm is coarse");
+        assert!(n.contains("updates up to 0.4 mm deep"), "{n}");
+        bounded.max_update_depth_mm = 0.01;
+        assert_eq!(coarse_updates_note(&bounded), None);
+        assert!(updates_label(&bounded).contains("0.01 mm"));
+        let mut controlled = plain.clone();
+        controlled.update_tolerance_mm = 0.01;
+        assert_eq!(coarse_updates_note(&controlled), None);
+        assert!(updates_label(&controlled).starts_with("error-controlled"));
+    }
 
     /// A 3 × 3 trivial sweep with 4 seeds in `dir`, then a search over the same
     /// directory (its grid is the maps' grid) with its `optimum.json`.
