@@ -21,11 +21,11 @@ use crate::profile::Profile;
 use crate::track::section::Section;
 use crate::track::section::SectionKind;
 use crate::track::settings::TrackDynamics;
-use crate::vehicle::model::VehicleState;
 use crate::vehicle::params::VehicleParams;
 use crate::wear::laws::{WearLaw, WearLawConfig};
 use crate::wear::section::{
-    ProfileGrid, SectionError, SectionInput, SectionRun, SectionRunSettings, run_section,
+    Continuation, ProfileGrid, SectionError, SectionInput, SectionRun, SectionRunSettings,
+    run_section, run_section_on_track,
 };
 use crate::wear::step::{Orientation, WheelWearLoads};
 
@@ -44,10 +44,13 @@ pub struct WearModelSettings {
     /// coach resistance; an assumption, the paper gives no value). Negative = braking
     /// sense.
     pub torque_nm: f64,
-    /// Continue a section kind from the end state of its previous run instead of the
-    /// solved steady curving state (default false: the steady start is cheaper to trust
-    /// after the profiles have changed).
+    /// Continue a section kind from the end state and track position of its previous
+    /// run instead of starting from the solved steady curving state at the start of the
+    /// irregularity (default false).
     pub continue_from_previous: bool,
+    /// Length of each kind's irregularity stretch for continued runs, m; default 5000 m.
+    /// A run that would pass its end starts afresh at its beginning.
+    pub continued_track_m: f64,
 }
 
 impl Default for WearModelSettings {
@@ -61,6 +64,7 @@ impl Default for WearModelSettings {
             section: SectionRunSettings::default(),
             torque_nm: -200.0,
             continue_from_previous: false,
+            continued_track_m: 5000.0,
         }
     }
 }
@@ -84,7 +88,7 @@ pub struct DynamicsWearModel {
     reversed: Option<[usize; 4]>,
     seeds: BTreeMap<(SectionKind, Orientation), u64>,
     default_seed: u64,
-    ends: BTreeMap<(SectionKind, Orientation), VehicleState>,
+    ends: BTreeMap<(SectionKind, Orientation), Continuation>,
     /// Threads for the section runs of one load set; none: in the caller's thread.
     pool: Option<rayon::ThreadPool>,
     /// Section runs and tables built so far (for benchmarks and reports).
@@ -198,7 +202,13 @@ impl DynamicsWearModel {
             .load
             .to_vehicle_order(orientation == Orientation::Reversed);
         if self.settings.continue_from_previous {
-            self.ends.insert(key, run.end_state);
+            self.ends.insert(
+                key,
+                Continuation {
+                    state: run.end_state,
+                    s_m: run.end_s_m,
+                },
+            );
         }
         Ok(WheelWearLoads {
             y0_mm: load.y0_mm,
@@ -208,13 +218,19 @@ impl DynamicsWearModel {
         })
     }
 
-    /// The start state of a kind's run: its previous end when continuing, else none
-    /// (the steady curving state).
-    fn start_of(&self, key: &LoadKey) -> Option<&VehicleState> {
+    /// One run of `key`: continued from its previous run when the settings ask for it,
+    /// else from the steady curving state.
+    fn run(&self, input: &SectionInput<'_>, key: &LoadKey) -> Result<SectionRun, SectionError> {
+        let section = &self.settings.section;
         if self.settings.continue_from_previous {
-            self.ends.get(key)
+            run_section_on_track(
+                input,
+                section,
+                self.ends.get(key),
+                self.settings.continued_track_m,
+            )
         } else {
-            None
+            run_section(input, section, None)
         }
     }
 
@@ -377,7 +393,7 @@ impl SectionWearModel for DynamicsWearModel {
         let ix = self.tables_for(orientation)?;
         let section = kind.section(self.settings.section.distance_m);
         let input = self.input_for(&section, &key, ix)?;
-        let run = run_section(&input, &self.settings.section, self.start_of(&key));
+        let run = self.run(&input, &key);
         self.finish(key, run)
     }
 
@@ -407,9 +423,7 @@ impl SectionWearModel for DynamicsWearModel {
                 inputs
                     .par_iter()
                     .zip(&jobs)
-                    .map(|(input, (key, _, _))| {
-                        run_section(input, &this.settings.section, this.start_of(key))
-                    })
+                    .map(|(input, (key, _, _))| this.run(input, key))
                     .collect()
             };
             match &this.pool {
@@ -446,6 +460,30 @@ mod tests {
         p.with_heights(z).unwrap()
     }
 
+    /// R 600 m, 100 mm cant, 80 km/h.
+    fn curve_kind() -> SectionKind {
+        Section {
+            length_m: 100.0,
+            radius_m: Some(600.0),
+            direction: CurveDirection::Right,
+            cant_mm: 100.0,
+            speed_kmh: 80.0,
+        }
+        .kind()
+    }
+
+    /// The default vehicle on UIC60 rails, every kind's irregularity seed 7.
+    fn model(settings: WearModelSettings) -> DynamicsWearModel {
+        DynamicsWearModel::new(
+            VehicleParams::default(),
+            Profile::uic60(),
+            settings,
+            BTreeMap::new(),
+            7,
+        )
+        .unwrap()
+    }
+
     #[test]
     fn the_loads_do_not_depend_on_the_order_the_directions_are_asked_in() {
         // Eight different wheels, so every reversed table is a mirror of a forward one.
@@ -455,23 +493,9 @@ mod tests {
         let mut settings = WearModelSettings::default();
         settings.section.distance_m = 60.0;
         settings.section.convergence_tolerance = 0.0;
-        let kind = Section {
-            length_m: 100.0,
-            radius_m: Some(600.0),
-            direction: CurveDirection::Right,
-            cant_mm: 100.0,
-            speed_kmh: 80.0,
-        }
-        .kind();
+        let kind = curve_kind();
         let loads = |first: Orientation, second: Orientation| {
-            let mut m = DynamicsWearModel::new(
-                VehicleParams::default(),
-                Profile::uic60(),
-                settings.clone(),
-                BTreeMap::new(),
-                7,
-            )
-            .unwrap();
+            let mut m = model(settings.clone());
             m.set_profiles(&wheels).unwrap();
             let a = m.wear_load(&kind, first).unwrap();
             let b = m.wear_load(&kind, second).unwrap();
@@ -483,5 +507,35 @@ mod tests {
         assert_eq!(f1, f2);
         assert_eq!(r1, r2);
         assert!(f1.wheel_total_mg_per_m(0) > 0.0);
+    }
+
+    #[test]
+    fn a_continued_kind_samples_the_next_stretch_and_a_fresh_one_the_same_stretch() {
+        let wheels = vec![Profile::s1002(); 8];
+        let kind = curve_kind();
+        let twice = |continued: bool| {
+            let mut settings = WearModelSettings::default();
+            settings.section.distance_m = 60.0;
+            settings.section.convergence_tolerance = 0.0;
+            settings.continue_from_previous = continued;
+            let mut m = model(settings);
+            m.set_profiles(&wheels).unwrap();
+            let a = m.wear_load(&kind, Orientation::Forward).unwrap();
+            let b = m.wear_load(&kind, Orientation::Forward).unwrap();
+            (a, b, m.sampled_m)
+        };
+        let (a, b, _) = twice(false);
+        assert_eq!(
+            a, b,
+            "a fresh run samples the kind's first stretch every time"
+        );
+        let (c, d, sampled) = twice(true);
+        assert_eq!(c, a, "the first run of a kind starts afresh");
+        assert_ne!(d, c, "the second run samples the stretch after the first");
+        assert_eq!(
+            twice(true),
+            (c, d, sampled),
+            "continued runs are deterministic"
+        );
     }
 }

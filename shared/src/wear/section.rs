@@ -216,6 +216,19 @@ pub struct SectionRun {
     /// Mechanical energy at the start and end of the sampled distance, J.
     pub energy_start_j: f64,
     pub energy_end_j: f64,
+    /// Track position of the vehicle's centre at the end, m (the rearmost wheelset is
+    /// half the wheelbase and half the bogie spacing behind it): where a continued run of
+    /// the same kind picks up ([`Continuation`]).
+    pub end_s_m: f64,
+}
+
+/// Where a continued run of a section kind picks up: the previous run's end state and
+/// its track position on the kind's irregularity.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Continuation {
+    pub state: VehicleState,
+    /// Track position of the vehicle's centre, m ([`SectionRun::end_s_m`]).
+    pub s_m: f64,
 }
 
 /// Why a section run failed.
@@ -239,6 +252,84 @@ pub fn run_section(
     settings: &SectionRunSettings,
     start: Option<&VehicleState>,
 ) -> Result<SectionRun, SectionError> {
+    check_settings(input, settings)?;
+    let stretch_m = settings.transient_m + settings.distance_m;
+    let s0 = rear_offset_m(input);
+    run_on_stretch(input, settings, stretch_m, start, s0, settings.transient_m)
+}
+
+/// Runs one section on a stretch of `track_m` metres of the kind's irregularity,
+/// continuing `from` a previous run (same kind: its end state and track position, no
+/// transient) where the stretch has room for this run, else starting at its beginning
+/// as [`run_section`] does. Consecutive continued runs sample consecutive pieces of one
+/// irregularity realization, so their loads average over the whole stretch.
+pub fn run_section_on_track(
+    input: &SectionInput<'_>,
+    settings: &SectionRunSettings,
+    from: Option<&Continuation>,
+    track_m: f64,
+) -> Result<SectionRun, SectionError> {
+    if !(track_m.is_finite() && track_m > settings.transient_m + settings.distance_m) {
+        return Err(SectionError::BadSetting {
+            field: "continued_track_m",
+            value: track_m,
+        });
+    }
+    check_settings(input, settings)?;
+    let s0 = rear_offset_m(input);
+    match from {
+        Some(c) if c.s_m + settings.distance_m <= track_m + s0 => {
+            run_on_stretch(input, settings, track_m, Some(&c.state), c.s_m, 0.0)
+        }
+        _ => run_on_stretch(input, settings, track_m, None, s0, settings.transient_m),
+    }
+}
+
+/// Distance from the rearmost wheelset to the vehicle's centre, m: the centre's track
+/// position when the rearmost wheelset is at s = 0 of the irregularity.
+fn rear_offset_m(input: &SectionInput<'_>) -> f64 {
+    input.vehicle.semi_bogie_spacing_m + input.vehicle.semi_wheelbase_m
+}
+
+/// One run on an irregularity stretch of `stretch_m` (plus the vehicle's length), from
+/// `start` (else the steady curving state, or rest) with the vehicle's centre at
+/// `s_start_m`, discarding the first `transient_m`.
+fn run_on_stretch(
+    input: &SectionInput<'_>,
+    settings: &SectionRunSettings,
+    stretch_m: f64,
+    start: Option<&VehicleState>,
+    s_start_m: f64,
+    transient_m: f64,
+) -> Result<SectionRun, SectionError> {
+    let s0 = rear_offset_m(input);
+    let irr = Irregularity::cached(
+        input.seed,
+        stretch_m + 2.0 * s0 + 1.0,
+        &settings.irregularity,
+    )?;
+    let mut model = VehicleModel::new(
+        input.vehicle,
+        input.track,
+        input.section,
+        input.tables,
+        &irr,
+        input.torque_nm,
+        input.shear_modulus_pa,
+        &settings.dynamics,
+    )?;
+    let mut st = match start {
+        Some(s) => s.clone(),
+        None if settings.steady_start => model.steady_state(None)?,
+        None => VehicleState::default(),
+    };
+    run_with_model(&mut model, &mut st, input, settings, s_start_m, transient_m)
+}
+
+fn check_settings(
+    input: &SectionInput<'_>,
+    settings: &SectionRunSettings,
+) -> Result<(), SectionError> {
     for (field, value) in [
         ("distance_m", settings.distance_m),
         ("check_interval_m", settings.check_interval_m),
@@ -260,26 +351,7 @@ pub fn run_section(
             dy_mm: g.dy_mm,
         });
     }
-    // The rearmost wheelset starts at s = 0 of the irregularity.
-    let s0 = input.vehicle.semi_bogie_spacing_m + input.vehicle.semi_wheelbase_m;
-    let total_m = settings.transient_m + settings.distance_m;
-    let irr = Irregularity::cached(input.seed, total_m + 2.0 * s0 + 1.0, &settings.irregularity)?;
-    let mut model = VehicleModel::new(
-        input.vehicle,
-        input.track,
-        input.section,
-        input.tables,
-        &irr,
-        input.torque_nm,
-        input.shear_modulus_pa,
-        &settings.dynamics,
-    )?;
-    let mut st = match start {
-        Some(s) => s.clone(),
-        None if settings.steady_start => model.steady_state(None)?,
-        None => VehicleState::default(),
-    };
-    run_with_model(&mut model, &mut st, input, settings, s0)
+    Ok(())
 }
 
 fn run_with_model(
@@ -288,6 +360,7 @@ fn run_with_model(
     input: &SectionInput<'_>,
     settings: &SectionRunSettings,
     s0: f64,
+    transient_m: f64,
 ) -> Result<SectionRun, SectionError> {
     let g = input.grid;
     let dt = model.time_step_s();
@@ -295,7 +368,7 @@ fn run_with_model(
     let ds = vel * dt;
     let mut out = StepContacts::default();
     let mut s = s0;
-    let transient_steps = (settings.transient_m / ds).ceil() as usize;
+    let transient_steps = (transient_m / ds).ceil() as usize;
     for _ in 0..transient_steps {
         model.step(st, s, &mut out);
         s += ds;
@@ -451,6 +524,7 @@ fn run_with_model(
         ledger,
         energy_start_j,
         energy_end_j,
+        end_s_m: s,
     })
 }
 
@@ -564,6 +638,74 @@ mod tests {
             convergence_tolerance: 0.0,
             ..Default::default()
         }
+    }
+
+    #[test]
+    fn two_continued_runs_wear_what_one_run_of_both_lengths_wears() {
+        // R 600 m at 72 km/h: 0.025 m per 1.25 ms step, so 100 m is 4000 steps, a whole
+        // number of wear samples. The block Jacobians are made afresh every step, so
+        // that a new model for the second half starts from nothing the first half had:
+        // then the halves' wear, weighted by their distances, is the whole run's wear
+        // up to rounding (a continuation that restarted the irregularity or dropped the
+        // state would differ by per cent).
+        let t = table();
+        let section = Section {
+            length_m: 500.0,
+            radius_m: Some(600.0),
+            direction: CurveDirection::Right,
+            cant_mm: 60.0,
+            speed_kmh: 72.0,
+        };
+        let vehicle = VehicleParams::default();
+        let law = EnergyLaw::default();
+        let input = SectionInput {
+            section: &section,
+            tables: [&t; 4],
+            vehicle: &vehicle,
+            track: &TrackDynamics::default(),
+            wear_law: &law,
+            shear_modulus_pa: 80.8e9,
+            grid: ProfileGrid::of(&crate::profile::Profile::s1002()),
+            torque_nm: -300.0,
+            seed: 3,
+        };
+        let mut settings = fixed_distance(200.0);
+        settings.dynamics.jacobian_refresh_s = 0.0;
+        let whole = run_section_on_track(&input, &settings, None, 1000.0).unwrap();
+        settings.distance_m = 100.0;
+        let first = run_section_on_track(&input, &settings, None, 1000.0).unwrap();
+        let from = Continuation {
+            state: first.end_state.clone(),
+            s_m: first.end_s_m,
+        };
+        let second = run_section_on_track(&input, &settings, Some(&from), 1000.0).unwrap();
+        assert_eq!(first.sampled_m + second.sampled_m, whole.sampled_m);
+        assert_eq!(second.end_s_m, whole.end_s_m);
+        let mut diff = 0.0;
+        let mut total = 0.0;
+        for w in 0..8 {
+            for k in 0..whole.load.wear_mg_per_m[w].len() {
+                let halves = first.load.wear_mg_per_m[w][k] * first.sampled_m
+                    + second.load.wear_mg_per_m[w][k] * second.sampled_m;
+                let one = whole.load.wear_mg_per_m[w][k] * whole.sampled_m;
+                diff += (halves - one).abs();
+                total += one;
+            }
+        }
+        assert!(total > 0.0);
+        assert!(diff <= 1e-9 * total, "relative difference {}", diff / total);
+        // The halves sample different track: their loads differ.
+        assert_ne!(first.load.wear_mg_per_m, second.load.wear_mg_per_m);
+        // Where the stretch has no room left, the run starts afresh at its beginning.
+        let late = Continuation {
+            state: second.end_state.clone(),
+            s_m: 950.0,
+        };
+        let again = run_section_on_track(&input, &settings, Some(&late), 1000.0).unwrap();
+        assert_eq!(again, first);
+        // A stretch too short for the run is a settings error naming the field.
+        let short = run_section_on_track(&input, &settings, None, 120.0).unwrap_err();
+        assert!(short.to_string().contains("continued_track_m"), "{short}");
     }
 
     #[test]
