@@ -71,7 +71,11 @@ pub struct MileageSettings {
     /// physics.md §8), but here that lag shortened μ by 54 % on an R 400 m line against
     /// the naive loop (`reusing_wear_loads_moves_the_mileage_by_less_than_2_percent`);
     /// at 0.02 mm loads are reused only while a step moves the profiles less than that
-    /// (gentle lines, tread-only wear), where the lag stays small.
+    /// (gentle lines, tread-only wear), where the lag stays small. Plain updates only:
+    /// under `max_update_depth_mm` or `update_tolerance_mm` every update computes its
+    /// loads on its own profiles (the error control's end loads are the next update's
+    /// start loads), since a load held over several short updates is a coarse update
+    /// again.
     pub reuse_tolerance_mm: f64,
     /// Largest wear depth along the profile normal that one profile update may remove
     /// from any wheel, mm (default 0: no bound, every step is one update as in the
@@ -412,6 +416,16 @@ pub fn wear_to_exhaustion(
     let mut capped = false;
     let mut step_index = 0;
     let control = settings.update_tolerance_mm > 0.0;
+    // Split updates are short so that the loads follow the wear; a load held over
+    // several of them would undo that (curvy line, seed 1, bound 0.01 mm: 212 117 km
+    // recomputing every load, 116 875 km reusing them within 0.02 mm). Under either
+    // control only loads of the very profiles at hand are reused: the error control's
+    // end loads, which are the next update's start loads.
+    let reuse_mm = if control || settings.max_update_depth_mm > 0.0 {
+        0.0
+    } else {
+        settings.reuse_tolerance_mm
+    };
     // Length of the next error-controlled update, km.
     let mut update_km = settings.step_km;
     while !done(&tracker, settings) {
@@ -435,7 +449,7 @@ pub fn wear_to_exhaustion(
             } else {
                 rest
             };
-            let (mut step, fresh) = loads_of(model, &cache, &run, &current, share, settings)?;
+            let (mut step, fresh) = loads_of(model, &cache, &run, &current, share, reuse_mm)?;
             totals.computed += fresh.len();
             totals.reused += run.iter().filter(|t| t.metres > 0.0).count() - fresh.len();
             cache.extend(fresh);
@@ -461,7 +475,7 @@ pub fn wear_to_exhaustion(
                 // The same update worn with the loads of the profiles it produced; they
                 // enter the cache only if the update is accepted.
                 let (end, end_loads) =
-                    loads_of(model, &cache, &run, &update.profiles, share, settings)?;
+                    loads_of(model, &cache, &run, &update.profiles, share, reuse_mm)?;
                 totals.computed += end_loads.len();
                 let err = 0.5 * depth_difference_mm(&current, &step, &end, settings);
                 let tol = settings.update_tolerance_mm;
@@ -678,7 +692,7 @@ fn loads_of(
     run: &[TravelLength],
     profiles: &[Profile],
     share: f64,
-    settings: &MileageSettings,
+    reuse_mm: f64,
 ) -> Result<(StepWear, Vec<(LoadKey, CachedLoad)>), MileageError> {
     let Some(first) = profiles.first() else {
         return Err(MileageError::NoWheels);
@@ -689,9 +703,7 @@ fn loads_of(
     for t in run.iter().filter(|t| t.metres > 0.0) {
         let key = (t.kind, t.orientation);
         let source = match cache.get(&key) {
-            Some(c) if max_moved_mm(profiles, &c.z_mm) <= settings.reuse_tolerance_mm => {
-                Ok(&c.loads)
-            }
+            Some(c) if max_moved_mm(profiles, &c.z_mm) <= reuse_mm => Ok(&c.loads),
             _ => Err(wanted.iter().position(|k| *k == key).unwrap_or_else(|| {
                 wanted.push(key);
                 wanted.len() - 1
@@ -1010,6 +1022,68 @@ mod tests {
     }
 
     #[test]
+    fn split_and_controlled_updates_hold_no_load_over_worn_profiles() {
+        // The default reuse tolerance (0.02 mm) is wider than a 0.01 mm update: reusing
+        // within it would hold loads over two updates, and under error control would
+        // give the end loads of a short update the start profiles' loads (no error seen).
+        let p = Profile::s1002();
+        let capped = MileageSettings {
+            distance_cap_km: 6000.0,
+            ..Default::default()
+        };
+        assert!(capped.reuse_tolerance_mm >= 0.02);
+        let kinds = step_lengths(&regional_line(), capped.step_km)
+            .iter()
+            .filter(|t| t.metres > 0.0)
+            .count();
+        let mut m = model(&p);
+        let split = run(
+            &MileageSettings {
+                max_update_depth_mm: 0.01,
+                ..capped.clone()
+            },
+            &mut m,
+        );
+        for s in &split.steps {
+            assert!(s.updates >= 2, "step {}: {} updates", s.step, s.updates);
+            assert_eq!(s.loads_reused, 0, "step {}", s.step);
+            assert_eq!(s.loads_computed, s.updates * kinds, "step {}", s.step);
+        }
+        assert_eq!(
+            m.calls,
+            split.steps.iter().map(|s| s.loads_computed).sum::<usize>()
+        );
+        // Error control: the end loads are computed on the worn profiles, and reused
+        // only as the next update's start loads, on exactly those profiles.
+        let mut m = model(&p);
+        let controlled = run(
+            &MileageSettings {
+                update_tolerance_mm: 0.01,
+                ..capped.clone()
+            },
+            &mut m,
+        );
+        for s in &controlled.steps {
+            assert_eq!(
+                s.loads_computed,
+                (s.updates + s.updates_rejected) * kinds + { if s.step == 1 { kinds } else { 0 } },
+                "step {}",
+                s.step
+            );
+        }
+        // Plain updates still reuse where a step moves the profiles less than that.
+        let mut m = model(&p);
+        let plain = run(
+            &MileageSettings {
+                step_km: 150.0,
+                ..capped
+            },
+            &mut m,
+        );
+        assert!(plain.steps.iter().any(|s| s.loads_reused > 0));
+    }
+
+    #[test]
     fn a_depth_bound_splits_steps_into_updates_that_keep_the_wear_mass() {
         // The band model's loads do not depend on the profiles, so splitting a step must
         // leave every step's wear mass as it was and move μ only through the smoothing
@@ -1160,8 +1234,9 @@ mod tests {
     fn error_control_stops_an_update_at_a_load_jump_instead_of_running_past_it() {
         // After the jump nothing wears the old band, so its final depth is the depth at
         // which the run noticed the jump. Fixed 1500 km steps overshoot by up to a
-        // step's flange wear; 1500/32 km steps are the reference; error control must
-        // find the jump as well as they do for a fraction of their section runs.
+        // step's flange wear; 1500/32 km steps of the naive loop (every load computed,
+        // as error control does) are the reference; error control must find the jump
+        // as well as they do for a fraction of their section runs.
         let settings = MileageSettings {
             distance_cap_km: 30_000.0,
             all_conditions: true,
@@ -1170,6 +1245,7 @@ mod tests {
         let (naive, _) = jump_run(&settings);
         let (fine, fine_calls) = jump_run(&MileageSettings {
             step_km: settings.step_km / 32.0,
+            reuse_tolerance_mm: 0.0,
             ..settings.clone()
         });
         let (controlled, calls) = jump_run(&MileageSettings {
