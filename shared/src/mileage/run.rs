@@ -443,7 +443,10 @@ pub fn wear_to_exhaustion(
         let mut rejected_in_a_row = 0;
         while worn_share < 1.0 {
             let rest = 1.0 - worn_share;
-            let controlled = control && update_km < rest * settings.step_km;
+            let last_allowed = totals.updates + 1 >= settings.max_updates_per_step;
+            // The last update allowed wears the rest of the step, controlled or not, so
+            // a load that chatters between two contact states cannot stall the run.
+            let controlled = control && !last_allowed && update_km < rest * settings.step_km;
             let share = if controlled {
                 update_km / settings.step_km
             } else {
@@ -455,7 +458,6 @@ pub fn wear_to_exhaustion(
             cache.extend(fresh);
             let mut update = smooth_step(&current, &step, &design, settings)?;
             let mut share = share;
-            let last_allowed = totals.updates + 1 >= settings.max_updates_per_step;
             let bound = settings.max_update_depth_mm;
             if bound > 0.0 && update.normal_depth_mm > bound {
                 if !last_allowed {
@@ -1212,6 +1214,12 @@ mod tests {
     }
 
     fn jump_run(settings: &MileageSettings) -> (f64, usize) {
+        let (depth, calls, _) = jump_result(settings);
+        (depth, calls)
+    }
+
+    /// The jump model's run: final depth of the old band, mm, loads asked, the result.
+    fn jump_result(settings: &MileageSettings) -> (f64, usize, MileageResult) {
         let p = Profile::s1002();
         let mut m = JumpModel {
             band: model(&p),
@@ -1227,7 +1235,33 @@ mod tests {
         })
         .unwrap();
         let i = m.element(JUMP_BAND_MM);
-        (p.z_mm()[i] - r.final_z_mm[0][i], m.band.calls)
+        (p.z_mm()[i] - r.final_z_mm[0][i], m.band.calls, r)
+    }
+
+    #[test]
+    fn error_control_wears_the_rest_of_the_step_in_its_last_allowed_update() {
+        // A tolerance this tight needs more updates per step than allowed around the
+        // jump (6 rejections in its step); the cap must hold (it ran on past it: 2 004
+        // updates in one step of the paper study at a cap of 1024, 9 here at 3) and
+        // every step must still end at its length.
+        let settings = MileageSettings {
+            distance_cap_km: 30_000.0,
+            update_tolerance_mm: 0.001,
+            max_updates_per_step: 3,
+            ..Default::default()
+        };
+        let (_, _, r) = jump_result(&settings);
+        for (k, s) in r.steps.iter().enumerate() {
+            assert!(s.updates <= 3, "step {}: {} updates", s.step, s.updates);
+            let end = (k + 1) as f64 * settings.step_km;
+            assert!((s.distance_km - end).abs() < 1e-9, "step {}", s.step);
+        }
+        assert!(
+            r.steps
+                .iter()
+                .any(|s| s.updates == 3 && s.updates_rejected > 0)
+        );
+        assert!(r.steps.len() >= 10);
     }
 
     #[test]
