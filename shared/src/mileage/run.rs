@@ -1038,33 +1038,31 @@ mod tests {
             .iter()
             .filter(|t| t.metres > 0.0)
             .count();
-        let mut m = model(&p);
-        let split = run(
-            &MileageSettings {
-                max_update_depth_mm: 0.01,
-                ..capped.clone()
-            },
-            &mut m,
-        );
+        // The run under `settings` and the loads the model was asked for.
+        let counted = |settings: MileageSettings| {
+            let mut m = model(&p);
+            let r = run(&settings, &mut m);
+            (r, m.calls)
+        };
+        let (split, calls) = counted(MileageSettings {
+            max_update_depth_mm: 0.01,
+            ..capped.clone()
+        });
         for s in &split.steps {
             assert!(s.updates >= 2, "step {}: {} updates", s.step, s.updates);
             assert_eq!(s.loads_reused, 0, "step {}", s.step);
             assert_eq!(s.loads_computed, s.updates * kinds, "step {}", s.step);
         }
         assert_eq!(
-            m.calls,
+            calls,
             split.steps.iter().map(|s| s.loads_computed).sum::<usize>()
         );
         // Error control: the end loads are computed on the worn profiles, and reused
         // only as the next update's start loads, on exactly those profiles.
-        let mut m = model(&p);
-        let controlled = run(
-            &MileageSettings {
-                update_tolerance_mm: 0.01,
-                ..capped.clone()
-            },
-            &mut m,
-        );
+        let (controlled, _) = counted(MileageSettings {
+            update_tolerance_mm: 0.01,
+            ..capped.clone()
+        });
         for s in &controlled.steps {
             assert_eq!(
                 s.loads_computed,
@@ -1074,14 +1072,10 @@ mod tests {
             );
         }
         // Plain updates still reuse where a step moves the profiles less than that.
-        let mut m = model(&p);
-        let plain = run(
-            &MileageSettings {
-                step_km: 150.0,
-                ..capped
-            },
-            &mut m,
-        );
+        let (plain, _) = counted(MileageSettings {
+            step_km: 150.0,
+            ..capped
+        });
         assert!(plain.steps.iter().any(|s| s.loads_reused > 0));
     }
 
