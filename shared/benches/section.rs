@@ -126,9 +126,15 @@ fn bench_section(c: &mut Criterion) {
         let mut out = StepContacts::default();
         let ds = m.speed_m_per_s() * m.time_step_s();
         let before = m.jacobian_refreshes();
-        for k in 0..n_steps {
-            m.step(&mut st, 7.0 + ds * k as f64, &mut out);
-        }
+        // In the processor-specific clone that a section run takes.
+        wheelwear::cpu::fastest(
+            #[inline(always)]
+            || {
+                for k in 0..n_steps {
+                    m.step(&mut st, 7.0 + ds * k as f64, &mut out);
+                }
+            },
+        );
         (st, m.jacobian_refreshes() - before)
     };
     let dynamics_only = || dynamics_run().0;

@@ -7,6 +7,7 @@
 //! process drive the wear steps; the sweep runner, statistics and report sit on top.
 
 pub mod contact;
+pub mod cpu;
 pub mod journal;
 pub mod mileage;
 pub mod network;

@@ -71,6 +71,7 @@ pub enum SaturationLaw {
 
 impl SaturationLaw {
     /// Saturation factor ε for the ratio β = |F_lin|/(μN) ≥ 0.
+    #[inline(always)]
     pub fn factor(self, beta: f64) -> f64 {
         if beta.is_nan() || beta <= 0.0 {
             return 1.0;
@@ -95,6 +96,7 @@ impl SaturationLaw {
 }
 
 /// The linear (unsaturated) forces and moment of Kalker's theory: (Fx, Fy, Mz).
+#[inline(always)]
 pub fn linear_creep_forces(input: &CreepInput) -> (f64, f64, f64) {
     let ab = input.a_m * input.b_m;
     let g = input.shear_modulus_pa;
@@ -107,11 +109,13 @@ pub fn linear_creep_forces(input: &CreepInput) -> (f64, f64, f64) {
 }
 
 /// Saturated creep forces with the default law (Shen–Hedrick–Elkins).
+#[inline(always)]
 pub fn creep_forces(input: &CreepInput) -> CreepForces {
     creep_forces_with(input, SaturationLaw::default())
 }
 
 /// Saturated creep forces with the given saturation law.
+#[inline(always)]
 pub fn creep_forces_with(input: &CreepInput, law: SaturationLaw) -> CreepForces {
     let bound = input.friction * input.normal_n;
     let loaded = bound > 0.0;

@@ -162,14 +162,14 @@ impl WheelsetContactTable {
     /// The state at `shift_mm`, linearly interpolated between samples and held at the
     /// table's ends (a shift outside the table is a flange-climb situation the elastic
     /// flange connection must prevent; holding keeps the lookup total).
-    #[inline]
+    #[inline(always)]
     pub fn lookup(&self, shift_mm: f64) -> WheelsetContactState {
         self.interpolated(self.point(shift_mm), |s| *s, lerp_state)
     }
 
     /// Where `shift_mm` falls in the table, for the partial lookups below (the dynamics
     /// needs the flange contacts only while a flange is engaged).
-    #[inline]
+    #[inline(always)]
     pub fn point(&self, shift_mm: f64) -> TablePoint {
         let last = self.states.len() - 1;
         let u = (shift_mm - self.first_shift_mm) / self.step_mm;
@@ -185,7 +185,7 @@ impl WheelsetContactTable {
     }
 
     /// The left and right tread contacts at a point (as [`Self::lookup`] gives them).
-    #[inline]
+    #[inline(always)]
     pub fn treads_at(&self, p: TablePoint) -> [WheelContact; 2] {
         self.interpolated(
             p,
@@ -195,7 +195,7 @@ impl WheelsetContactTable {
     }
 
     /// The left and right flange gaps at a point, mm.
-    #[inline]
+    #[inline(always)]
     pub fn flange_gaps_at(&self, p: TablePoint) -> [f64; 2] {
         self.interpolated(
             p,
@@ -205,7 +205,7 @@ impl WheelsetContactTable {
     }
 
     /// The flange contact of one side (0 left, 1 right) at a point.
-    #[inline]
+    #[inline(always)]
     pub fn flange_at(&self, p: TablePoint, side: usize) -> WheelContact {
         self.interpolated(
             p,
@@ -222,7 +222,7 @@ impl WheelsetContactTable {
 
     /// The part `get` of the state at `p`: the sample where held, else `mix` of the two
     /// neighbouring samples' parts.
-    #[inline]
+    #[inline(always)]
     fn interpolated<T>(
         &self,
         p: TablePoint,
@@ -244,12 +244,12 @@ pub enum TablePoint {
     Between(usize, f64),
 }
 
-#[inline]
+#[inline(always)]
 fn lerp(a: f64, b: f64, t: f64) -> f64 {
     a + (b - a) * t
 }
 
-#[inline]
+#[inline(always)]
 fn lerp_wheel(a: &WheelContact, b: &WheelContact, t: f64) -> WheelContact {
     WheelContact {
         wheel_y_mm: lerp(a.wheel_y_mm, b.wheel_y_mm, t),
@@ -267,7 +267,7 @@ fn lerp_wheel(a: &WheelContact, b: &WheelContact, t: f64) -> WheelContact {
     }
 }
 
-#[inline]
+#[inline(always)]
 fn lerp_flange(a: &FlangeContact, b: &FlangeContact, t: f64) -> FlangeContact {
     FlangeContact {
         gap_mm: lerp(a.gap_mm, b.gap_mm, t),
@@ -275,7 +275,7 @@ fn lerp_flange(a: &FlangeContact, b: &FlangeContact, t: f64) -> FlangeContact {
     }
 }
 
-#[inline]
+#[inline(always)]
 fn lerp_state(a: &WheelsetContactState, b: &WheelsetContactState, t: f64) -> WheelsetContactState {
     WheelsetContactState {
         left: lerp_wheel(&a.left, &b.left, t),

@@ -212,7 +212,7 @@ impl Irregularity {
     /// interpolation with central-difference slopes: the slope is continuous, so the
     /// rail's lateral velocity V·du/ds has no jumps that would kick the stiff rail and
     /// flange connections at the tabulation frequency.
-    #[inline]
+    #[inline(always)]
     pub fn at(&self, s_m: f64) -> [(f64, f64); 2] {
         let n = self.left_m.len();
         let u = (s_m / self.step_m).max(0.0);
@@ -273,7 +273,7 @@ thread_local! {
 
 /// Cubic Hermite value and derivative on [k, k+1] at fraction t, slopes by central
 /// differences (one-sided at the ends).
-#[inline]
+#[inline(always)] // into the processor-specific clones of a section run
 fn hermite(y: &[f64], k: usize, t: f64, h: f64) -> (f64, f64) {
     let n = y.len();
     let slope = |i: usize| -> f64 {

@@ -360,7 +360,7 @@ impl SlopeTable {
     /// Taylor series for the small difference e = δ − δ_k (exact to rounding for
     /// |e| ≤ 0.05 rad: the first neglected terms are e⁹/9! and e¹⁰/10! < 1e-17); a larger
     /// difference (a jump of the contact point between samples) takes `sin_cos`.
-    #[inline]
+    #[inline(always)]
     fn tread_sin_cos(&self, shift_mm: f64, side: usize, delta: f64) -> (f64, f64) {
         let u = ((shift_mm - self.first_shift_mm) / self.step_mm).max(0.0);
         let k = ((u + 0.5) as usize).min(self.tread_trig.len() - 1);
@@ -376,7 +376,7 @@ impl SlopeTable {
     }
 
     /// The slopes of the interval holding `shift_mm` (end intervals beyond the table).
-    #[inline]
+    #[inline(always)]
     fn at(&self, shift_mm: f64) -> TableSlopes {
         let u = ((shift_mm - self.first_shift_mm) / self.step_mm).max(0.0);
         let k = (u as usize).min(self.slopes.len() - 1);
@@ -388,7 +388,7 @@ impl SlopeTable {
 /// `f64::cbrt`): an exponent-bit first guess within 3.5 % and two Halley iterations (error
 /// cubed each) give the root to 1e-14 relative (rounding of the ratios) at a fraction of
 /// the library's cost — the contact patch scales with N^(1/3) at every wheel and step.
-#[inline]
+#[inline(always)]
 fn fast_cbrt(x: f64) -> f64 {
     if !(x.is_normal() && x > 0.0) || x.is_infinite() {
         return x.cbrt();
@@ -403,7 +403,7 @@ fn fast_cbrt(x: f64) -> f64 {
     y
 }
 
-#[inline]
+#[inline(always)]
 fn add_outer(m: &mut [f64; BLOCK * BLOCK], g: &[(usize, f64)], h: &[(usize, f64)], scale: f64) {
     for &(i, gi) in g {
         for &(j, hj) in h {
@@ -677,6 +677,7 @@ impl<'a> VehicleModel<'a> {
 
     /// Adds the last evaluation's state-dependent Jacobians (bump stops, flanges, creep,
     /// gravitational stiffness) to the constant ones.
+    #[inline(always)]
     fn assemble_jacobians(&mut self) {
         self.k_blk = self.k_const;
         self.c_blk = self.c_const;
@@ -754,7 +755,7 @@ impl<'a> VehicleModel<'a> {
 
     /// A linear spring–damper between DOFs: deflection g·q + g0, rate g·v + g0_rate.
     /// Adds its forces, returns (deflection, rate).
-    #[inline]
+    #[inline(always)]
     fn spring(
         &mut self,
         st: &VehicleState,
@@ -780,6 +781,7 @@ impl<'a> VehicleModel<'a> {
 
     /// Evaluates all forces at `st` (vehicle at `s_m` along the section) into the scratch,
     /// assembles the block Jacobians and fills `out`.
+    #[inline(always)] // into the processor-specific clones of a section run
     fn evaluate(&mut self, st: &VehicleState, s_m: f64, out: &mut StepContacts) {
         self.force = [0.0; N_DOF];
         self.lin.bump_n_per_m = [0.0; 2];
@@ -871,6 +873,7 @@ impl<'a> VehicleModel<'a> {
         }
     }
 
+    #[inline(always)] // into the processor-specific clones of a section run
     fn wheelset_contact(&mut self, st: &VehicleState, s_m: f64, w: usize, out: &mut StepContacts) {
         let vel = self.speed_m_per_s;
         let kappa = self.curvature_per_m;
@@ -1125,6 +1128,7 @@ impl<'a> VehicleModel<'a> {
 
     /// Advances `st` by one time step from position `s_m` along the section; the contact
     /// results at the start of the step land in `out`.
+    #[inline(always)] // into the processor-specific clones of a section run
     pub fn step(&mut self, st: &mut VehicleState, s_m: f64, out: &mut StepContacts) {
         let dt = self.settings.time_step_s;
         self.evaluate(st, s_m, out);
@@ -1189,6 +1193,7 @@ impl<'a> VehicleModel<'a> {
     /// Quasi-static curving: integrates on perfect track with a large implicit step from
     /// `start` (or the geometric curving position) until the lateral and yaw velocities
     /// vanish. Returns the settled state (velocities zeroed except the spin).
+    #[inline(always)]
     pub fn steady_state(
         &mut self,
         start: Option<&VehicleState>,
@@ -1277,6 +1282,7 @@ struct BlockFactor {
 impl BlockFactor {
     /// Factorises A in place (the step is called every time step: no moves of the
     /// factors).
+    #[inline(always)]
     fn factor(
         &mut self,
         k: &[f64; BLOCK * BLOCK],
@@ -1326,6 +1332,7 @@ impl BlockFactor {
     }
 
     /// Δv of one step with these factors; `k` is the stiffness they were made from.
+    #[inline(always)]
     fn solve(
         &self,
         k: &[f64; BLOCK * BLOCK],
@@ -1397,6 +1404,7 @@ struct Lu5 {
 
 impl Lu5 {
     #[allow(clippy::needless_range_loop)] // row/column indices read as the algebra does
+    #[inline(always)]
     fn factor(&mut self) {
         let Self { m, inv_pivot, swap } = self;
         for col in 0..5 {
@@ -1424,8 +1432,8 @@ impl Lu5 {
     }
 
     /// Solves in place: `x` holds the right-hand side on entry.
-    #[inline(always)]
     #[allow(clippy::needless_range_loop)]
+    #[inline(always)]
     fn solve(&self, x: &mut [f64; 5]) {
         // The factor swapped whole rows, multipliers included: permute first.
         for col in 0..5 {

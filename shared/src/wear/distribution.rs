@@ -25,6 +25,7 @@ pub fn slice_weight(u1: f64, u2: f64) -> f64 {
 /// over the part that lies on it; a band wholly beyond an end, and a band of zero
 /// width, put all the mass on the element nearest the centre. Nothing is added for an
 /// empty profile or non-finite inputs (a NaN mass would poison every later step).
+#[inline(always)] // into the processor-specific clones of a section run
 pub fn deposit(
     load: &mut [f64],
     y0_mm: f64,

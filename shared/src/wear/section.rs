@@ -308,22 +308,25 @@ fn run_on_stretch(
         stretch_m + 2.0 * s0 + 1.0,
         &settings.irregularity,
     )?;
-    let mut model = VehicleModel::new(
+    let mut model = model_of(input, &irr, settings)?;
+    run_with_model(&mut model, start, input, settings, s_start_m, transient_m)
+}
+
+fn model_of<'a>(
+    input: &SectionInput<'a>,
+    irr: &'a Irregularity,
+    settings: &'a SectionRunSettings,
+) -> Result<VehicleModel<'a>, SectionError> {
+    Ok(VehicleModel::new(
         input.vehicle,
         input.track,
         input.section,
         input.tables,
-        &irr,
+        irr,
         input.torque_nm,
         input.shear_modulus_pa,
         &settings.dynamics,
-    )?;
-    let mut st = match start {
-        Some(s) => s.clone(),
-        None if settings.steady_start => model.steady_state(None)?,
-        None => VehicleState::default(),
-    };
-    run_with_model(&mut model, &mut st, input, settings, s_start_m, transient_m)
+    )?)
 }
 
 fn check_settings(
@@ -354,14 +357,37 @@ fn check_settings(
     Ok(())
 }
 
+/// The time integration of a run (steady solve, transient, sampling), in the fastest
+/// clone the processor executes ([`crate::cpu`]).
 fn run_with_model(
     model: &mut VehicleModel<'_>,
-    st: &mut VehicleState,
+    start: Option<&VehicleState>,
     input: &SectionInput<'_>,
     settings: &SectionRunSettings,
     s0: f64,
     transient_m: f64,
 ) -> Result<SectionRun, SectionError> {
+    crate::cpu::fastest(
+        #[inline(always)]
+        || integrate(model, start, input, settings, s0, transient_m),
+    )
+}
+
+#[inline(always)] // into the processor-specific clones
+fn integrate(
+    model: &mut VehicleModel<'_>,
+    start: Option<&VehicleState>,
+    input: &SectionInput<'_>,
+    settings: &SectionRunSettings,
+    s0: f64,
+    transient_m: f64,
+) -> Result<SectionRun, SectionError> {
+    let mut st = match start {
+        Some(s) => s.clone(),
+        None if settings.steady_start => model.steady_state(None)?,
+        None => VehicleState::default(),
+    };
+    let st = &mut st;
     let g = input.grid;
     let dt = model.time_step_s();
     let vel = model.speed_m_per_s();
@@ -529,6 +555,7 @@ fn run_with_model(
 }
 
 /// Keeps, per element the contact band covers, the tightest rail curvature contacted.
+#[inline(always)] // into the processor-specific clones of a section run
 fn mark_curvature(curv: &mut [f64], g: ProfileGrid, centre_mm: f64, half_width_mm: f64, k: f64) {
     let lo = ((centre_mm - half_width_mm - g.y0_mm) / g.dy_mm + 0.5)
         .floor()
@@ -604,6 +631,30 @@ mod tests {
         .clone()
     }
 
+    /// The input of a test run: the default track dynamics, energy wear law and S1002
+    /// element grid.
+    fn input_of<'a>(
+        section: &'a Section,
+        table: &'a WheelsetContactTable,
+        vehicle: &'a VehicleParams,
+        seed: u64,
+    ) -> SectionInput<'a> {
+        static TRACK: std::sync::LazyLock<TrackDynamics> =
+            std::sync::LazyLock::new(TrackDynamics::default);
+        static LAW: std::sync::LazyLock<EnergyLaw> = std::sync::LazyLock::new(EnergyLaw::default);
+        SectionInput {
+            section,
+            tables: [table; 4],
+            vehicle,
+            track: &TRACK,
+            wear_law: &*LAW,
+            shear_modulus_pa: 80.8e9,
+            grid: ProfileGrid::of(&crate::profile::Profile::s1002()),
+            torque_nm: -300.0,
+            seed,
+        }
+    }
+
     fn run(
         table: &WheelsetContactTable,
         section: &Section,
@@ -611,19 +662,7 @@ mod tests {
         vehicle: &VehicleParams,
         start: Option<&VehicleState>,
     ) -> SectionRun {
-        let law = EnergyLaw::default();
-        let input = SectionInput {
-            section,
-            tables: [table; 4],
-            vehicle,
-            track: &TrackDynamics::default(),
-            wear_law: &law,
-            shear_modulus_pa: 80.8e9,
-            grid: ProfileGrid::of(&crate::profile::Profile::s1002()),
-            torque_nm: -300.0,
-            seed: 1,
-        };
-        run_section(&input, settings, start).unwrap()
+        run_section(&input_of(section, table, vehicle, 1), settings, start).unwrap()
     }
 
     fn perfect() -> SectionRunSettings {
@@ -657,18 +696,7 @@ mod tests {
             speed_kmh: 72.0,
         };
         let vehicle = VehicleParams::default();
-        let law = EnergyLaw::default();
-        let input = SectionInput {
-            section: &section,
-            tables: [&t; 4],
-            vehicle: &vehicle,
-            track: &TrackDynamics::default(),
-            wear_law: &law,
-            shear_modulus_pa: 80.8e9,
-            grid: ProfileGrid::of(&crate::profile::Profile::s1002()),
-            torque_nm: -300.0,
-            seed: 3,
-        };
+        let input = input_of(&section, &t, &vehicle, 3);
         let mut settings = fixed_distance(200.0);
         settings.dynamics.jacobian_refresh_s = 0.0;
         let whole = run_section_on_track(&input, &settings, None, 1000.0).unwrap();
@@ -706,6 +734,47 @@ mod tests {
         // A stretch too short for the run is a settings error naming the field.
         let short = run_section_on_track(&input, &settings, None, 120.0).unwrap_err();
         assert!(short.to_string().contains("continued_track_m"), "{short}");
+    }
+
+    /// The processor-specific clone of the integration ([`crate::cpu::fastest`]) gives
+    /// the portable code's run bit for bit (a flanging curve with irregularity, so every
+    /// contact path is taken).
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn the_avx2_clone_of_a_run_equals_the_portable_run_bit_for_bit() {
+        if !(std::arch::is_x86_feature_detected!("avx2")
+            && std::arch::is_x86_feature_detected!("fma"))
+        {
+            eprintln!("this processor has no AVX2/FMA: the runs are the portable code's");
+            return;
+        }
+        let t = table();
+        let section = curve(Some(300.0), 60.0, 100.0);
+        let vehicle = VehicleParams::default();
+        let input = input_of(&section, &t, &vehicle, 5);
+        let settings = fixed_distance(150.0);
+        let s0 = rear_offset_m(&input);
+        let irr = Irregularity::cached(input.seed, 400.0, &settings.irregularity).unwrap();
+        let model = || model_of(&input, &irr, &settings).unwrap();
+        let transient = settings.transient_m;
+        let portable = integrate(&mut model(), None, &input, &settings, s0, transient).unwrap();
+        let clone = run_with_model(&mut model(), None, &input, &settings, s0, transient).unwrap();
+        let flanging = |w: &WheelsetDiagnostics| {
+            w.left
+                .flange_contact_share
+                .max(w.right.flange_contact_share)
+        };
+        assert!(portable.load.wheelsets.iter().any(|w| flanging(w) > 0.1));
+        assert_eq!(clone, portable);
+        let bits = |r: &SectionRun| -> Vec<u64> {
+            r.load
+                .wear_mg_per_m
+                .iter()
+                .flatten()
+                .map(|x| x.to_bits())
+                .collect()
+        };
+        assert_eq!(bits(&clone), bits(&portable));
     }
 
     #[test]
