@@ -2,8 +2,9 @@
 //!
 //! The release build targets every x86-64 processor, so the time integration would
 //! run on SSE2 alone. [`fastest`] runs a closure compiled again with AVX2 and FMA where
-//! the processor has them (detected once, then a cached flag), which takes about 10 %
-//! off a section run. The clones give the same bits as the portable code: Rust
+//! the processor has them (detected once, then a cached flag), which took 7–10 % off a
+//! realization of the paper study and 8 % off the regional line (README, Performance).
+//! The clones give the same bits as the portable code: Rust
 //! contracts no `a·b + c` into a fused multiply-add and reorders no floating-point sum,
 //! whatever the target features, so only the choice of instructions differs.
 //!
