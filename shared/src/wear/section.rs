@@ -309,7 +309,11 @@ fn run_on_stretch(
         &settings.irregularity,
     )?;
     let mut model = model_of(input, &irr, settings)?;
-    run_with_model(&mut model, start, input, settings, s_start_m, transient_m)
+    // In the fastest clone the processor executes ([`crate::cpu`]).
+    crate::cpu::fastest(
+        #[inline(always)]
+        || integrate(&mut model, start, input, settings, s_start_m, transient_m),
+    )
 }
 
 fn model_of<'a>(
@@ -357,22 +361,7 @@ fn check_settings(
     Ok(())
 }
 
-/// The time integration of a run (steady solve, transient, sampling), in the fastest
-/// clone the processor executes ([`crate::cpu`]).
-fn run_with_model(
-    model: &mut VehicleModel<'_>,
-    start: Option<&VehicleState>,
-    input: &SectionInput<'_>,
-    settings: &SectionRunSettings,
-    s0: f64,
-    transient_m: f64,
-) -> Result<SectionRun, SectionError> {
-    crate::cpu::fastest(
-        #[inline(always)]
-        || integrate(model, start, input, settings, s0, transient_m),
-    )
-}
-
+/// The time integration of a run: steady solve, transient, sampling.
 #[inline(always)] // into the processor-specific clones
 fn integrate(
     model: &mut VehicleModel<'_>,
@@ -758,7 +747,12 @@ mod tests {
         let model = || model_of(&input, &irr, &settings).unwrap();
         let transient = settings.transient_m;
         let portable = integrate(&mut model(), None, &input, &settings, s0, transient).unwrap();
-        let clone = run_with_model(&mut model(), None, &input, &settings, s0, transient).unwrap();
+        let mut m = model();
+        let clone = crate::cpu::fastest(
+            #[inline(always)]
+            || integrate(&mut m, None, &input, &settings, s0, transient),
+        )
+        .unwrap();
         let flanging = |w: &WheelsetDiagnostics| {
             w.left
                 .flange_contact_share
