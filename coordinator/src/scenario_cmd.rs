@@ -29,7 +29,10 @@ pub fn run(what: ScenarioCommand) -> anyhow::Result<()> {
                 print!("{PAPER_TOML}");
             } else {
                 // A user's file (or --full): as the program reads it, defaults filled in.
-                print!("{}", Scenario::from_name_or_path(&name)?.to_toml_string()?);
+                print!(
+                    "{}",
+                    Scenario::from_name_or_path(&name)?.to_full_toml_string()?
+                );
             }
             Ok(())
         }

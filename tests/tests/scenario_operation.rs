@@ -34,7 +34,7 @@ fn the_shown_paper_scenario_checks_and_is_the_built_in_one() {
     );
     // --full prints the canonical form, which checks and hashes the same.
     let (ok, full, _) = run_wheelwear(&["scenario", "show", "--full", "paper"]);
-    assert!(ok && full.contains("[vehicle.primary.x]"));
+    assert!(ok && full.contains("[vehicle.primary.x]") && full.contains("\n[smoothing]\n"));
     let canonical = Scenario::from_toml_str(&full, "full.toml").unwrap();
     assert_eq!(canonical.hash_hex().unwrap(), loaded.hash_hex().unwrap());
 }
@@ -68,6 +68,19 @@ fn an_invalid_scenario_fails_the_check_with_one_line_naming_file_and_key() {
         !ok && err.contains("unknown field `gird`") && err.contains("[sweep]"),
         "{err}"
     );
+    // The commented [smoothing] block, switched on with a negative spline length.
+    let smoothing = toml.replacen("# [smoothing]", "[smoothing]", 1).replacen(
+        "# spline_length_mm = 2.0 ",
+        "spline_length_mm = -2.0 ",
+        1,
+    );
+    assert_eq!(smoothing.matches("\n[smoothing]").count(), 1);
+    std::fs::write(&path, smoothing).unwrap();
+    let (ok, _, err) = run_wheelwear(&["scenario", "check", path.to_str().unwrap()]);
+    assert!(!ok && err.lines().count() == 1, "{err}");
+    for part in ["bad.toml", "smoothing.spline_length_mm", "-2"] {
+        assert!(err.contains(part), "`{part}` missing: {err}");
+    }
 }
 
 #[test]

@@ -32,6 +32,8 @@ pub enum MileageError {
     },
     #[error(transparent)]
     Limits(#[from] limits::LimitsError),
+    #[error(transparent)]
+    SmoothingSetting(#[from] crate::wear::smoothing::SmoothingSettingError),
     #[error("no wheels to wear")]
     NoWheels,
     #[error(

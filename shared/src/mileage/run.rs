@@ -181,6 +181,7 @@ impl MileageSettings {
             });
         }
         self.limits.check()?;
+        self.smoothing.check()?;
         Ok(())
     }
 }
@@ -1328,5 +1329,19 @@ mod tests {
             let mid = 0.5 * (z1[1][i] + z2[1][i]);
             assert!((r.snapshots[1].z_mm[1][i] - mid).abs() < 1e-12);
         }
+    }
+
+    #[test]
+    fn a_bad_smoothing_setting_stops_the_run_before_any_step() {
+        let p = Profile::s1002();
+        let mut m = model(&p);
+        let mut s = MileageSettings::default();
+        s.smoothing.spline_length_mm = f64::NAN;
+        let e = wear_to_exhaustion(&mut m, &vec![p; 8], &s, |_, _| {
+            Ok(step_lengths(&regional_line(), 1500.0))
+        })
+        .unwrap_err();
+        assert!(e.to_string().contains("spline_length_mm = NaN"), "{e}");
+        assert_eq!(m.calls, 0);
     }
 }

@@ -75,6 +75,7 @@ impl Study {
             distance_cap_km: s.sweep.distance_cap_km,
             snapshot_km: s.sweep.snapshot_km.clone(),
             limits: s.limits,
+            smoothing: s.smoothing,
             ..MileageSettings::default()
         };
         let mut model = WearModelSettings {

@@ -4,8 +4,10 @@
 //! name the file, the TOML key and the value.
 //!
 //! Tables owned by other modules (`[track]` geometry, `[wear]` law, `[limits]`
-//! permitted dimensions, `[dynamics]` settings) are one `#[serde(default)] pub <name>:
-//! <Type>` field each on [`Scenario`]; adding another is a one-line change.
+//! permitted dimensions, `[dynamics]` settings, `[smoothing]`) are one
+//! `#[serde(default)] pub <name>: <Type>` field each on [`Scenario`]; adding another is
+//! a one-line change (plus `skip_serializing_if` at its default, as `[smoothing]` has,
+//! when it must not change the hash of the scenarios written before it).
 
 pub mod error;
 mod hash;
@@ -25,6 +27,7 @@ use crate::network::{Network, NetworkSpec, OperationModel, OperationSpec};
 use crate::vehicle::model::DynamicsSettings;
 use crate::vehicle::params::VehicleParams;
 use crate::wear::laws::{WearLawConfig, WearLawError};
+use crate::wear::smoothing::SmoothingSettings;
 
 /// The built-in scenario of the paper's Fig. 6 network, as a commented TOML file.
 pub const PAPER_TOML: &str = include_str!("../../scenarios/paper.toml");
@@ -57,8 +60,27 @@ pub struct Scenario {
     /// Numerical settings of the vehicle–track dynamics.
     #[serde(default)]
     pub dynamics: DynamicsSettings,
+    /// Smoothing of the worn profiles (paper section 2.4). Left out of the canonical
+    /// form while it holds the defaults, so that scenarios written before the table
+    /// existed keep their hash (and their sweep directories resume).
+    #[serde(default, skip_serializing_if = "is_default_smoothing")]
+    pub smoothing: SmoothingSettings,
     #[serde(skip)]
     derived: Derived,
+}
+
+/// A table's own check failing at `key`, its message as the reason.
+fn rejected(key: String, e: &dyn std::fmt::Display) -> Invalid {
+    Invalid::new(
+        key,
+        Problem::Rejected {
+            reason: e.to_string(),
+        },
+    )
+}
+
+fn is_default_smoothing(s: &SmoothingSettings) -> bool {
+    *s == SmoothingSettings::default()
 }
 
 /// What loading derives from the tables (not part of the file, not hashed).
@@ -291,21 +313,14 @@ impl Scenario {
                 WearLawError::BadCoefficient { field, .. } => format!("wear.{field}"),
                 _ => "wear".to_string(),
             };
-            Invalid::new(
-                key,
-                Problem::Rejected {
-                    reason: e.to_string(),
-                },
-            )
+            rejected(key, &e)
         })?;
-        self.limits.check().map_err(|e| {
-            Invalid::new(
-                format!("limits.{}", e.field),
-                Problem::Rejected {
-                    reason: e.to_string(),
-                },
-            )
-        })?;
+        self.limits
+            .check()
+            .map_err(|e| rejected(format!("limits.{}", e.field), &e))?;
+        self.smoothing
+            .check()
+            .map_err(|e| rejected(format!("smoothing.{}", e.field), &e))?;
         let d = &self.dynamics;
         if !(d.time_step_s.is_finite() && d.time_step_s > 0.0) {
             return Err(Invalid::new(
@@ -417,6 +432,21 @@ impl Scenario {
             origin: self.derived.origin.clone(),
             message: e.to_string(),
         })
+    }
+
+    /// The scenario with every default filled in, tables left out of the canonical form
+    /// at their defaults included (`scenario show --full`).
+    pub fn to_full_toml_string(&self) -> Result<String, ScenarioError> {
+        let mut text = self.to_toml_string()?;
+        if is_default_smoothing(&self.smoothing) {
+            let table = toml::to_string(&self.smoothing).map_err(|e| ScenarioError::Serialize {
+                origin: self.derived.origin.clone(),
+                message: e.to_string(),
+            })?;
+            text.push_str("\n[smoothing]\n");
+            text.push_str(&table);
+        }
+        Ok(text)
     }
 
     /// A stable content hash of the canonical form: FNV-1a 64 (not cryptographic: it

@@ -551,3 +551,65 @@ fn a_jacobian_reuse_time_is_read_and_a_negative_one_rejected() {
     ));
     assert_names(&e, &["dynamics.jacobian_refresh_s", "-0.01"]);
 }
+
+#[test]
+fn a_smoothing_table_is_read_and_checked_and_left_out_of_the_hash_at_its_defaults() {
+    let paper = Scenario::paper();
+    let wide = Scenario::from_toml_str(
+        &format!("{PAPER_TOML}\n[smoothing]\nspline_length_mm = 8.0\n"),
+        "paper.toml",
+    )
+    .unwrap();
+    let study = crate::mileage::study::Study::from_scenario(&wide).unwrap();
+    assert_eq!(study.mileage.smoothing.spline_length_mm, 8.0);
+    assert_eq!(study.mileage.smoothing.max_rounds, 8);
+    assert_ne!(
+        wide.physics_hash_hex().unwrap(),
+        paper.physics_hash_hex().unwrap()
+    );
+    let back = Scenario::from_toml_str(&wide.to_toml_string().unwrap(), "c").unwrap();
+    assert_eq!(back.smoothing, wide.smoothing);
+    // Written out at its defaults it is the scenario of before the table existed: the
+    // canonical form has no [smoothing], so old sweep directories keep their hash.
+    let defaults = Scenario::from_toml_str(
+        &format!("{PAPER_TOML}\n[smoothing]\nspline_length_mm = 2.0\nmax_rounds = 8\n"),
+        "paper.toml",
+    )
+    .unwrap();
+    assert!(!paper.to_toml_string().unwrap().contains("smoothing"));
+    assert_eq!(defaults.hash_hex().unwrap(), paper.hash_hex().unwrap());
+    // `scenario show --full` still prints it, and reads back to the same scenario.
+    let full = paper.to_full_toml_string().unwrap();
+    assert!(
+        full.contains("\n[smoothing]\nspline_length_mm = 2.0\n"),
+        "{full}"
+    );
+    let full_back = Scenario::from_toml_str(&full, "full.toml").unwrap();
+    assert_eq!(full_back.hash_hex().unwrap(), paper.hash_hex().unwrap());
+    for (table, key, value) in [
+        (
+            "spline_length_mm = -1.0",
+            "smoothing.spline_length_mm",
+            "-1",
+        ),
+        (
+            "spline_length_mm = nan",
+            "smoothing.spline_length_mm",
+            "NaN",
+        ),
+        ("max_rounds = 0", "smoothing.max_rounds", "0"),
+        ("max_push_sweeps = 0", "smoothing.max_push_sweeps", "0"),
+        (
+            "curvature_tolerance_per_mm = -0.001",
+            "smoothing.curvature_tolerance_per_mm",
+            "-0.001",
+        ),
+    ] {
+        let e = error_of(&format!("{PAPER_TOML}\n[smoothing]\n{table}\n"));
+        assert_names(&e, &[key, value]);
+    }
+    let e = error_of(&format!(
+        "{PAPER_TOML}\n[smoothing]\nspline_lenght_mm = 4.0\n"
+    ));
+    assert_names(&e, &["unknown field `spline_lenght_mm`", "[smoothing]"]);
+}

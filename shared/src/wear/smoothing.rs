@@ -61,6 +61,47 @@ impl Default for SmoothingSettings {
     }
 }
 
+/// A smoothing setting out of its range.
+#[derive(Debug, thiserror::Error, PartialEq)]
+#[error("smoothing setting {field} = {value} must be {expect}")]
+pub struct SmoothingSettingError {
+    pub field: &'static str,
+    pub value: f64,
+    pub expect: &'static str,
+}
+
+impl SmoothingSettings {
+    /// Rejects settings that would turn a part of the smoothing off by accident or feed
+    /// it a non-number (a zero spline length is allowed: it is the documented "off").
+    pub fn check(&self) -> Result<(), SmoothingSettingError> {
+        let bad = |field, value, expect| {
+            Err(SmoothingSettingError {
+                field,
+                value,
+                expect,
+            })
+        };
+        if !(self.spline_length_mm.is_finite() && self.spline_length_mm >= 0.0) {
+            return bad(
+                "spline_length_mm",
+                self.spline_length_mm,
+                "finite and ≥ 0 (0: no spline)",
+            );
+        }
+        if self.max_rounds == 0 {
+            return bad("max_rounds", 0.0, "≥ 1");
+        }
+        if self.max_push_sweeps == 0 {
+            return bad("max_push_sweeps", 0.0, "≥ 1");
+        }
+        let tol = self.curvature_tolerance_per_mm;
+        if !(tol.is_finite() && tol >= 0.0) {
+            return bad("curvature_tolerance_per_mm", tol, "finite and ≥ 0");
+        }
+        Ok(())
+    }
+}
+
 /// What smoothing did to one wheel's wear depth.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SmoothingReport {
