@@ -945,6 +945,11 @@ mod tests {
     use crate::profile::ProfileSettings;
 
     fn standard() -> (WheelsetContactTable, GeometryReport) {
+        s1002_on_uic60(&TableSettings::default())
+    }
+
+    /// New S1002 wheels on UIC60 rails, standard track.
+    fn s1002_on_uic60(settings: &TableSettings) -> (WheelsetContactTable, GeometryReport) {
         let w = Profile::s1002();
         build_table_with_report(
             &w,
@@ -952,7 +957,7 @@ mod tests {
             &Profile::uic60(),
             &TrackGeometry::default(),
             &Material::default(),
-            &TableSettings::default(),
+            settings,
         )
         .unwrap()
     }
@@ -975,6 +980,66 @@ mod tests {
         let left = r.left_flange_contact_shift_mm.unwrap();
         assert!((5.0..=8.0).contains(&right), "right flange at {right} mm");
         assert!((-8.0..=-5.0).contains(&left), "left flange at {left} mm");
+    }
+
+    #[test]
+    fn beyond_the_table_the_flange_gaps_close_with_the_shift_as_the_geometry_does() {
+        // A table that ends at ±8 mm, where the flange on the side the wheelset moves to
+        // already touches (it does from 5–8 mm), against the full ±12 mm table: past its
+        // end the gaps go on closing mm for mm, as a rigid shift with the held roll and
+        // tread contact makes them. The geometry itself closes the engaged gap at
+        // 0.95–1 mm per mm there (the roll still changes a little), so the two agree to a
+        // few hundredths of a mm over 4 mm; held gaps would be off by the whole shift
+        // past the end, and a flange that touches only there would carry no more load
+        // however far the wheelset went.
+        let (full, _) = standard();
+        let narrow_to = |end_mm: f64| {
+            s1002_on_uic60(&TableSettings {
+                first_shift_mm: -end_mm,
+                last_shift_mm: end_mm,
+                ..TableSettings::default()
+            })
+            .0
+        };
+        let narrow = narrow_to(8.0);
+        let mut worst: f64 = 0.0;
+        for s in [8.5, 9.0, 10.0, 11.0, 12.0] {
+            for shift in [s, -s] {
+                let (a, b) = (narrow.lookup(shift), full.lookup(shift));
+                let end = narrow.lookup(8.0_f64.copysign(shift));
+                // The engaged side (right when moving right) against the geometry.
+                let (closing, geometry, opening, end_opening) = if shift > 0.0 {
+                    (
+                        a.right_flange.gap_mm,
+                        b.right_flange.gap_mm,
+                        a.left_flange.gap_mm,
+                        end.left_flange.gap_mm,
+                    )
+                } else {
+                    (
+                        a.left_flange.gap_mm,
+                        b.left_flange.gap_mm,
+                        a.right_flange.gap_mm,
+                        end.right_flange.gap_mm,
+                    )
+                };
+                worst = worst.max((closing - geometry).abs());
+                assert!(opening > end_opening, "shift {shift}: the far gap opens");
+                // The held contacts are the end sample's.
+                assert_eq!(a.right.wheel_y_mm, end.right.wheel_y_mm);
+                assert_eq!(a.roll_rad, end.roll_rad);
+                // The gaps move by exactly the shift past the end.
+                let past = shift - 8.0_f64.copysign(shift);
+                assert!((a.right_flange.gap_mm - (end.right_flange.gap_mm - past)).abs() < 1e-12);
+                assert!((a.left_flange.gap_mm - (end.left_flange.gap_mm + past)).abs() < 1e-12);
+            }
+        }
+        assert!(worst < 0.05, "extrapolated engaged gaps off by {worst} mm");
+        // A table ending before the flange touches still engages it past its end.
+        let short = narrow_to(4.0);
+        assert!(short.lookup(8.0).right_flange.gap_mm < 0.0);
+        assert!(short.lookup(-8.0).left_flange.gap_mm < 0.0);
+        assert!(short.lookup(f64::NAN).right_flange.gap_mm.is_finite());
     }
 
     #[test]
@@ -1192,6 +1257,9 @@ mod tests {
         }
         assert!(r.jumps.is_empty());
         assert_eq!(state_at(&t, 0.0).right_flange.gap_mm, NO_FLANGE_GAP_MM);
+        // Without a flange there is nothing to close past the table's ends either.
+        assert_eq!(t.lookup(30.0).right_flange.gap_mm, NO_FLANGE_GAP_MM);
+        assert_eq!(t.lookup(-30.0).left_flange.gap_mm, NO_FLANGE_GAP_MM);
         let _ = rolling_radius_difference_mm(&t, 1.0);
     }
 

@@ -18,6 +18,7 @@
 //! - Curvatures are transverse (in the y–z plane of the profile), in 1/mm, positive
 //!   for a convex surface (rail crown, wheel flange root is concave: negative).
 
+use crate::contact::geometry::NO_FLANGE_GAP_MM;
 use serde::{Deserialize, Serialize};
 
 /// Contact of one wheel on its rail at one lateral shift of the wheelset.
@@ -159,12 +160,15 @@ impl WheelsetContactTable {
         &self.states
     }
 
-    /// The state at `shift_mm`, linearly interpolated between samples and held at the
-    /// table's ends (a shift outside the table is a flange-climb situation the elastic
-    /// flange connection must prevent; holding keeps the lookup total).
+    /// The state at `shift_mm`, linearly interpolated between samples. Beyond the
+    /// table's ends the contacts are held at the end sample and the flange gaps go on
+    /// closing (and opening) with the shift ([`Self::flange_gaps_at`]).
     #[inline(always)]
     pub fn lookup(&self, shift_mm: f64) -> WheelsetContactState {
-        self.interpolated(self.point(shift_mm), |s| *s, lerp_state)
+        let p = self.point(shift_mm);
+        let mut s = self.interpolated(p, |s| *s, lerp_state);
+        [s.left_flange.gap_mm, s.right_flange.gap_mm] = self.flange_gaps_at(p);
+        s
     }
 
     /// Where `shift_mm` falls in the table, for the partial lookups below (the dynamics
@@ -173,13 +177,15 @@ impl WheelsetContactTable {
     pub fn point(&self, shift_mm: f64) -> TablePoint {
         let last = self.states.len() - 1;
         let u = (shift_mm - self.first_shift_mm) / self.step_mm;
-        if u.is_nan() || u <= 0.0 {
-            // Also catches NaN: hold the first sample.
-            return TablePoint::Held(0);
+        if u.is_nan() {
+            return TablePoint::Held(0, 0.0);
+        }
+        if u <= 0.0 {
+            return TablePoint::Held(0, shift_mm - self.first_shift_mm);
         }
         let k = u as usize;
         if k >= last {
-            return TablePoint::Held(last);
+            return TablePoint::Held(last, shift_mm - self.last_shift_mm());
         }
         TablePoint::Between(k, u - k as f64)
     }
@@ -194,14 +200,37 @@ impl WheelsetContactTable {
         )
     }
 
-    /// The left and right flange gaps at a point, mm.
+    /// The left and right flange gaps at a point, mm. Beyond the table's ends a rigid
+    /// shift of δ further right closes the right gap and opens the left one by δ (the
+    /// roll is held there too): holding the gaps instead would hold the flange force
+    /// at its end value, and a worn flange whose contact lies past the end could not
+    /// stop the wheelset (it ran hundreds of mm off the track on a worn S1002 in an
+    /// R 300 m curve). A side without a flange candidate keeps its no-flange gap.
     #[inline(always)]
     pub fn flange_gaps_at(&self, p: TablePoint) -> [f64; 2] {
-        self.interpolated(
-            p,
-            |s| [s.left_flange.gap_mm, s.right_flange.gap_mm],
-            |a, b, t| [lerp(a[0], b[0], t), lerp(a[1], b[1], t)],
-        )
+        match p {
+            TablePoint::Held(k, beyond_mm) => {
+                let s = &self.states[k];
+                let go_on = |gap: f64, closing_mm: f64| {
+                    if gap >= NO_FLANGE_GAP_MM {
+                        gap
+                    } else {
+                        gap - closing_mm
+                    }
+                };
+                [
+                    go_on(s.left_flange.gap_mm, -beyond_mm),
+                    go_on(s.right_flange.gap_mm, beyond_mm),
+                ]
+            }
+            TablePoint::Between(k, t) => {
+                let (a, b) = (&self.states[k], &self.states[k + 1]);
+                [
+                    lerp(a.left_flange.gap_mm, b.left_flange.gap_mm, t),
+                    lerp(a.right_flange.gap_mm, b.right_flange.gap_mm, t),
+                ]
+            }
+        }
     }
 
     /// The flange contact of one side (0 left, 1 right) at a point.
@@ -230,17 +259,18 @@ impl WheelsetContactTable {
         mix: impl Fn(&T, &T, f64) -> T,
     ) -> T {
         match p {
-            TablePoint::Held(k) => get(&self.states[k]),
+            TablePoint::Held(k, _) => get(&self.states[k]),
             TablePoint::Between(k, t) => mix(&get(&self.states[k]), &get(&self.states[k + 1]), t),
         }
     }
 }
 
-/// A shift located in a table: held at sample k (at and beyond the ends), or between
-/// samples k and k + 1 at fraction t.
+/// A shift located in a table: held at sample k (at and beyond the ends; with how far
+/// beyond, mm, negative below the first sample, 0 for a NaN shift), or between samples
+/// k and k + 1 at fraction t.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum TablePoint {
-    Held(usize),
+    Held(usize, f64),
     Between(usize, f64),
 }
 

@@ -68,8 +68,9 @@
 //! the step.
 
 use crate::contact::creep::{CreepInput, creep_forces};
+use crate::contact::geometry::NO_FLANGE_GAP_MM;
 use crate::contact::kalker::KalkerCoefficients;
-use crate::contact::table::{WheelContact, WheelsetContactTable};
+use crate::contact::table::{WheelContact, WheelsetContactState, WheelsetContactTable};
 use crate::track::irregularity::Irregularity;
 use crate::track::section::{CurveDirection, Section};
 use crate::track::settings::TrackDynamics;
@@ -298,6 +299,9 @@ struct SlopeTable {
     first_shift_mm: f64,
     step_mm: f64,
     slopes: Vec<TableSlopes>,
+    /// Below the first and beyond the last sample: the contacts are held, the flange
+    /// gaps go on with the shift (`WheelsetContactTable::flange_gaps_at`).
+    beyond: [TableSlopes; 2],
     /// Per sample and side (0 left, 1 right): tread contact angle δ, sin δ, cos δ.
     tread_trig: Vec<[[f64; 3]; 2]>,
 }
@@ -347,10 +351,28 @@ impl SlopeTable {
                 ]
             })
             .collect();
+        let beyond = |s: &WheelsetContactState| TableSlopes {
+            radius: [0.0; 2],
+            tan_angle_per_mm: [0.0; 2],
+            gap: [
+                if s.left_flange.gap_mm >= NO_FLANGE_GAP_MM {
+                    0.0
+                } else {
+                    1.0
+                },
+                if s.right_flange.gap_mm >= NO_FLANGE_GAP_MM {
+                    0.0
+                } else {
+                    -1.0
+                },
+            ],
+        };
+        let states = t.states();
         Self {
             first_shift_mm: t.first_shift_mm(),
             step_mm: h,
             slopes,
+            beyond: [beyond(&states[0]), beyond(&states[states.len() - 1])],
             tread_trig,
         }
     }
@@ -375,11 +397,19 @@ impl SlopeTable {
         (sk * ce + ck * se, ck * ce - sk * se)
     }
 
-    /// The slopes of the interval holding `shift_mm` (end intervals beyond the table).
+    /// The slopes of the interval holding `shift_mm` (those of the held ends beyond the
+    /// table).
     #[inline(always)]
     fn at(&self, shift_mm: f64) -> TableSlopes {
-        let u = ((shift_mm - self.first_shift_mm) / self.step_mm).max(0.0);
-        let k = (u as usize).min(self.slopes.len() - 1);
+        let u = (shift_mm - self.first_shift_mm) / self.step_mm;
+        if u < 0.0 {
+            return self.beyond[0];
+        }
+        if u >= self.slopes.len() as f64 {
+            return self.beyond[1];
+        }
+        // NaN falls through to the first interval.
+        let k = (u.max(0.0) as usize).min(self.slopes.len() - 1);
         self.slopes[k]
     }
 }

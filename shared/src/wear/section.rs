@@ -728,6 +728,51 @@ mod tests {
     /// The processor-specific clone of the integration ([`crate::cpu::fastest`]) gives
     /// the portable code's run bit for bit (a flanging curve with irregularity, so every
     /// contact path is taken).
+    #[test]
+    fn a_flange_that_touches_only_past_the_table_still_guides_the_wheelset() {
+        // A worn flange touches the rail at a larger shift than a new one; here a table
+        // of new S1002 that ends at ±4 mm, before its flanges touch (5–8 mm), stands in
+        // for it. In a flanging R 300 m curve the leading wheelset must still be held at
+        // its outer flange, close to where the full table holds it (past the end the
+        // gap closes with the shift, so the flange engages about 1 mm earlier, see the
+        // geometry test). With the gaps held at the end the flange never engaged, and on
+        // a worn S1002 the leading wheelset ran 450 mm off the track with 10° of yaw,
+        // wearing 50× the curve's normal mass.
+        let full = table();
+        let w = crate::profile::Profile::s1002();
+        let short = crate::contact::geometry::build_table(
+            &w,
+            &w,
+            &crate::profile::Profile::uic60(),
+            &crate::contact::geometry::TrackGeometry::default(),
+            &crate::contact::hertz::Material::default(),
+            &crate::contact::geometry::TableSettings {
+                first_shift_mm: -4.0,
+                last_shift_mm: 4.0,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let section = curve(Some(300.0), 60.0, 100.0);
+        let vehicle = VehicleParams::default();
+        let settings = fixed_distance(150.0);
+        let a = run(&short, &section, &settings, &vehicle, None);
+        let b = run(&full, &section, &settings, &vehicle, None);
+        let (la, lb) = (a.load.wheelsets[0], b.load.wheelsets[0]);
+        // The curve turns left: the leading wheelset flanges on its left (outer) wheel.
+        assert!(lb.left.flange_contact_share > 0.5, "{lb:?}");
+        assert!(la.left.flange_contact_share > 0.5, "{la:?}");
+        assert!(
+            (la.lateral_mm - lb.lateral_mm).abs() < 1.5,
+            "leading wheelset at {} mm with the short table, {} mm with the full one",
+            la.lateral_mm,
+            lb.lateral_mm
+        );
+        assert!(la.angle_of_attack_mrad.abs() < 2.0 * lb.angle_of_attack_mrad.abs() + 1.0);
+        let (ma, mb) = (a.load.total_mg_per_m(), b.load.total_mg_per_m());
+        assert!(ma < 2.0 * mb, "wear {ma} against {mb} mg/m");
+    }
+
     #[cfg(target_arch = "x86_64")]
     #[test]
     fn the_avx2_clone_of_a_run_equals_the_portable_run_bit_for_bit() {
