@@ -103,6 +103,15 @@ pub struct TableSettings {
     pub jump_slope: f64,
     /// Grid step of the rails resampled in track coordinates, mm. Default 0.05.
     pub rail_grid_mm: f64,
+    /// Widen the table (symmetrically, up to `max_shift_mm`) until each flange is engaged
+    /// at least this deep at the table's end on its side, mm; default 3. Thinned flanges
+    /// touch the rail further out than new ones (S1002 on UIC60: 5–8 mm, engaged 5.7 mm
+    /// deep at ±12 mm), and past the table's ends the contacts are only held (the gaps
+    /// extrapolated), so a worn wheelset gets a table that holds its flange contact
+    /// itself. 0 keeps the range as given; tables with yaw keep it too.
+    pub flange_engagement_mm: f64,
+    /// Widest shift a widened table reaches, mm; default 30.
+    pub max_shift_mm: f64,
 }
 
 impl Default for TableSettings {
@@ -117,6 +126,8 @@ impl Default for TableSettings {
             jump_min_mm: 1.0,
             jump_slope: 10.0,
             rail_grid_mm: 0.05,
+            flange_engagement_mm: 3.0,
+            max_shift_mm: 30.0,
         }
     }
 }
@@ -209,47 +220,92 @@ pub fn build_table_with_report(
     material: &Material,
     settings: &TableSettings,
 ) -> Result<(WheelsetContactTable, GeometryReport), GeometryError> {
-    check_inputs(left_wheel, right_wheel, rail, track, settings)?;
-    let solver = Solver::new(left_wheel, right_wheel, rail, track, settings)?;
-    let n = ((settings.last_shift_mm - settings.first_shift_mm) / settings.step_mm + 1e-9).floor()
-        as usize
-        + 1;
-    let centred = solver.solve(0.0, 0.0)?;
-    let mut states = vec![WheelsetContactState::default(); n];
-    // March outwards from the centre so every solve starts from its neighbour's roll.
-    let i0 = ((0.0 - settings.first_shift_mm) / settings.step_mm)
-        .round()
-        .clamp(0.0, (n - 1) as f64) as usize;
-    let mut phi = centred.roll_rad;
-    for (i, slot) in states.iter_mut().enumerate().skip(i0) {
-        let s = settings.first_shift_mm + i as f64 * settings.step_mm;
-        let st = solver.solve(s, phi)?;
-        phi = st.roll_rad;
-        *slot = st;
-    }
-    phi = centred.roll_rad;
-    for i in (0..i0).rev() {
-        let s = settings.first_shift_mm + i as f64 * settings.step_mm;
-        let st = solver.solve(s, phi)?;
-        phi = st.roll_rad;
-        states[i] = st;
-    }
-    let e_star = material.e_star_pa();
-    for st in &mut states {
-        st.rise_mm -= centred.rise_mm;
-        for c in [
-            &mut st.left,
-            &mut st.right,
-            &mut st.left_flange.contact,
-            &mut st.right_flange.contact,
-        ] {
-            attach_hertz_kalker(c, e_star, material.poisson);
+    let mut settings = settings.clone();
+    let settings = &mut settings;
+    loop {
+        check_inputs(left_wheel, right_wheel, rail, track, settings)?;
+        let solver = Solver::new(left_wheel, right_wheel, rail, track, settings)?;
+        let n = ((settings.last_shift_mm - settings.first_shift_mm) / settings.step_mm + 1e-9)
+            .floor() as usize
+            + 1;
+        let centred = solver.solve(0.0, 0.0)?;
+        let mut states = vec![WheelsetContactState::default(); n];
+        // March outwards from the centre so every solve starts from its neighbour's roll.
+        let i0 = ((0.0 - settings.first_shift_mm) / settings.step_mm)
+            .round()
+            .clamp(0.0, (n - 1) as f64) as usize;
+        let mut phi = centred.roll_rad;
+        for (i, slot) in states.iter_mut().enumerate().skip(i0) {
+            let s = settings.first_shift_mm + i as f64 * settings.step_mm;
+            let st = solver.solve(s, phi)?;
+            phi = st.roll_rad;
+            *slot = st;
+        }
+        phi = centred.roll_rad;
+        for i in (0..i0).rev() {
+            let s = settings.first_shift_mm + i as f64 * settings.step_mm;
+            let st = solver.solve(s, phi)?;
+            phi = st.roll_rad;
+            states[i] = st;
+        }
+        let e_star = material.e_star_pa();
+        for st in &mut states {
+            st.rise_mm -= centred.rise_mm;
+            for c in [
+                &mut st.left,
+                &mut st.right,
+                &mut st.left_flange.contact,
+                &mut st.right_flange.contact,
+            ] {
+                attach_hertz_kalker(c, e_star, material.poisson);
+            }
+        }
+        let report = report(&states, settings);
+        let table =
+            WheelsetContactTable::from_samples(settings.first_shift_mm, settings.step_mm, states)?;
+        match widened(&table, settings) {
+            Some(wider) => *settings = wider,
+            None => return Ok((table, report)),
         }
     }
-    let report = report(&states, settings);
-    let table =
-        WheelsetContactTable::from_samples(settings.first_shift_mm, settings.step_mm, states)?;
-    Ok((table, report))
+}
+
+/// The range to build again when a flange is engaged less than
+/// `settings.flange_engagement_mm` deep at the end of `table` on its side (None when it
+/// is, when there is no room left or when widening is off); the wider settings do not
+/// widen again.
+fn widened(table: &WheelsetContactTable, settings: &TableSettings) -> Option<TableSettings> {
+    let need = settings.flange_engagement_mm;
+    if need <= 0.0 || settings.yaw_rad_per_mm != 0.0 {
+        return None;
+    }
+    let states = table.states();
+    let (first, last) = (states.first()?, states.last()?);
+    // How far each end's flange falls short of being engaged `need` deep; the gap closes
+    // at 0.95–1 mm per mm of shift once engaged, hence the 1 mm allowance.
+    let short = |gap: f64| {
+        if gap >= NO_FLANGE_GAP_MM {
+            0.0
+        } else {
+            gap + need
+        }
+    };
+    let shortfall = short(first.left_flange.gap_mm).max(short(last.right_flange.gap_mm));
+    let room = settings.max_shift_mm - settings.last_shift_mm.max(-settings.first_shift_mm);
+    let grow = (shortfall + 1.0).min(room);
+    if shortfall <= 0.0 || grow <= 0.0 {
+        return None;
+    }
+    // Whole steps on both sides: the inner samples are the same solves (to the rounding
+    // of their shifts), and a symmetric table stays symmetric (its swapped wheelset is
+    // still its mirror image).
+    let k = (grow / settings.step_mm).ceil();
+    Some(TableSettings {
+        first_shift_mm: settings.first_shift_mm - k * settings.step_mm,
+        last_shift_mm: settings.last_shift_mm + k * settings.step_mm,
+        flange_engagement_mm: 0.0,
+        ..settings.clone()
+    })
 }
 
 fn check_inputs(
@@ -297,6 +353,16 @@ fn check_inputs(
     }
     if !(settings.rail_grid_mm.is_finite() && settings.rail_grid_mm > 0.0) {
         return bad("rail_grid_mm", settings.rail_grid_mm, "must be positive");
+    }
+    if !(settings.flange_engagement_mm.is_finite() && settings.flange_engagement_mm >= 0.0) {
+        return bad(
+            "flange_engagement_mm",
+            settings.flange_engagement_mm,
+            "must be finite and ≥ 0 (0: keep the range)",
+        );
+    }
+    if !settings.max_shift_mm.is_finite() {
+        return bad("max_shift_mm", settings.max_shift_mm, "must be finite");
     }
     if !settings.yaw_rad_per_mm.is_finite()
         || (settings.yaw_rad_per_mm * settings.first_shift_mm).abs() > 0.2
@@ -950,10 +1016,14 @@ mod tests {
 
     /// New S1002 wheels on UIC60 rails, standard track.
     fn s1002_on_uic60(settings: &TableSettings) -> (WheelsetContactTable, GeometryReport) {
-        let w = Profile::s1002();
+        on_uic60(&Profile::s1002(), settings)
+    }
+
+    /// Two wheels of profile `w` on UIC60 rails, standard track.
+    fn on_uic60(w: &Profile, settings: &TableSettings) -> (WheelsetContactTable, GeometryReport) {
         build_table_with_report(
-            &w,
-            &w,
+            w,
+            w,
             &Profile::uic60(),
             &TrackGeometry::default(),
             &Material::default(),
@@ -997,6 +1067,7 @@ mod tests {
             s1002_on_uic60(&TableSettings {
                 first_shift_mm: -end_mm,
                 last_shift_mm: end_mm,
+                flange_engagement_mm: 0.0,
                 ..TableSettings::default()
             })
             .0
@@ -1040,6 +1111,56 @@ mod tests {
         assert!(short.lookup(8.0).right_flange.gap_mm < 0.0);
         assert!(short.lookup(-8.0).left_flange.gap_mm < 0.0);
         assert!(short.lookup(f64::NAN).right_flange.gap_mm.is_finite());
+    }
+
+    #[test]
+    fn a_table_widens_until_thinned_flanges_are_engaged_at_its_ends() {
+        // New S1002: engaged 5.7 mm deep at ±12 mm, the range stays.
+        let (new, _) = standard();
+        assert_eq!((new.first_shift_mm(), new.last_shift_mm()), (-12.0, 12.0));
+        // Both flanks cut back by a smooth band up to 12 mm deep at y = −40 mm (the
+        // radius decrement of a flank near the end of its life, README Fig. 8), which
+        // thins the flange by a few mm: its contact moves out past 12 mm.
+        let w = Profile::s1002();
+        let z: Vec<f64> = w
+            .y_mm()
+            .iter()
+            .zip(w.z_mm())
+            .map(|(y, z)| z - 12.0 * (-((y + 40.0) / 5.0).powi(2)).exp())
+            .collect();
+        let thin = w.with_heights(z).unwrap();
+        let build = |settings: &TableSettings| on_uic60(&thin, settings).0;
+        let kept = build(&TableSettings {
+            flange_engagement_mm: 0.0,
+            ..TableSettings::default()
+        });
+        let end = kept.states()[kept.states().len() - 1];
+        assert!(
+            end.right_flange.gap_mm > -3.0,
+            "{}",
+            end.right_flange.gap_mm
+        );
+        let wide = build(&TableSettings::default());
+        let last = wide.last_shift_mm();
+        assert!(last > 12.0 && last <= 30.0, "{last}");
+        assert!((wide.first_shift_mm() + last).abs() < 1e-9, "symmetric");
+        let (lo, hi) = (wide.states()[0], wide.states()[wide.states().len() - 1]);
+        assert!(hi.right_flange.gap_mm <= -3.0, "{}", hi.right_flange.gap_mm);
+        assert!(lo.left_flange.gap_mm <= -3.0, "{}", lo.left_flange.gap_mm);
+        // Inside the old range it is the same table, sample for sample (to the rounding
+        // of the shifts, first + i·step on the two grids).
+        let k = ((-12.0 - wide.first_shift_mm()) / wide.step_mm()).round() as usize;
+        for (a, b) in wide.states()[k..].iter().zip(kept.states()) {
+            for (x, y) in [
+                (a.right.wheel_y_mm, b.right.wheel_y_mm),
+                (a.left.rolling_radius_mm, b.left.rolling_radius_mm),
+                (a.right_flange.gap_mm, b.right_flange.gap_mm),
+                (a.roll_rad * 1e3, b.roll_rad * 1e3),
+            ] {
+                assert!((x - y).abs() < 1e-6, "{x} vs {y}");
+            }
+        }
+        assert!(wide.mirrored().is_some());
     }
 
     #[test]

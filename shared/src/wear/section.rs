@@ -749,6 +749,7 @@ mod tests {
             &crate::contact::geometry::TableSettings {
                 first_shift_mm: -4.0,
                 last_shift_mm: 4.0,
+                flange_engagement_mm: 0.0,
                 ..Default::default()
             },
         )
