@@ -86,6 +86,8 @@ pub fn run(a: ContactArgs) -> anyhow::Result<()> {
         last_shift_mm: to,
         step_mm: step,
         yaw_rad_per_mm: a.yaw_mrad_per_mm * 1e-3,
+        // The shifts asked for, not widened to the flange contacts.
+        flange_engagement_mm: 0.0,
         ..TableSettings::default()
     };
     let (table, report) =

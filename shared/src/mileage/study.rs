@@ -432,8 +432,9 @@ mod tests {
 
     #[test]
     #[ignore = "fails: on the curvy line (40 % R 400 m, default coefficients, naive loop, seed \
-                3) ΔS 1500 km gives 56 190 km, 750 km 139 979 km (+149 %; measured 2026-12-16, \
-                earlier builds 51 641 / 83 975): coarse updates let the flank run into a qR \
+                3) ΔS 1500 km gives 55 693 km, 750 km 87 103 km (+56 %; measured 2026-12-17 \
+                with the widened contact tables, 2026-12-16 56 190 / 139 979, earlier builds \
+                51 641 / 83 975): coarse updates let the flank run into a qR \
                 collapse. With max_update_depth_mm = 0.01 both end on the tread (hollow), \
                 222 984 vs 212 202 km (−4.8 %, ~800 updates, ~2.5 min each), still above 3 % \
                 for one seed (issue 4); ~1 min as written"]
@@ -544,8 +545,9 @@ mod tests {
     }
 
     #[test]
-    #[ignore = "fails: reuse at the published 0.1 mm tolerance gives μ 21 889 km against the \
-                naive loop's 89 748 km (−76 %; 2026-12-16, earlier 30 057 vs 64 736): holding \
+    #[ignore = "fails: reuse at the published 0.1 mm tolerance gives μ 21 385 km against the \
+                naive loop's 89 748 km (−76 %; 2026-12-17, 2026-12-16 21 889, earlier 30 057 \
+                vs 64 736): holding \
                 loads over 0.1 mm of wear is the same \
                 coarse update that shortens μ in the step test (issue 4); the default \
                 tolerance is 0.02 mm; ~1 min in release"]
