@@ -56,6 +56,7 @@ fn wheel_json(c: &WheelContact) -> Value {
         "rail_curvature_per_mm": c.rail_curvature_per_mm,
         "a_mm_per_cbrt_n": c.a_mm_per_cbrt_n,
         "b_mm_per_cbrt_n": c.b_mm_per_cbrt_n,
+        "band_offset_mm": c.band_offset_mm,
         "c11": c.c11,
         "c22": c.c22,
         "c23": c.c23,

@@ -112,6 +112,22 @@ pub struct TableSettings {
     pub flange_engagement_mm: f64,
     /// Widest shift a widened table reaches, mm; default 30.
     pub max_shift_mm: f64,
+    /// Conformal contacts: share ε of the Hertz approach below which the undeformed
+    /// surfaces count as touching (virtual penetration, Piotrowski & Kik, Vehicle
+    /// System Dynamics 46 (2008) 27–48: ε = 0.55); default 0.55, 0 = pure Hertz.
+    /// Where the relative transverse curvature at the contact point nearly vanishes
+    /// (a worn flange root hugging the rail's gauge corner; on new S1002 the tread point
+    /// at the flange root while the flange carries) Hertz's ellipse grows without bound
+    /// (36 mm and 235 mm semi-axes measured there); if the band in which the surfaces are
+    /// closer than ε times the approach is narrower, the lateral semi-axis is cut to its
+    /// half-width, the longitudinal one grown to keep the area, and the wear is
+    /// deposited at the band's middle (`WheelContact::band_offset_mm`).
+    pub conformal_penetration_share: f64,
+    /// Normal load at which the conformal band is measured, N; default 56 000 (the
+    /// benchmark coach's static wheel load is 54.5 kN; the band's width follows the
+    /// approach, ∝ N^(2/3), so 3 % in load is ≈ 1 % in width). Semi-axes are stored per
+    /// N^(1/3) as Hertz's scale.
+    pub reference_load_n: f64,
 }
 
 impl Default for TableSettings {
@@ -128,6 +144,8 @@ impl Default for TableSettings {
             rail_grid_mm: 0.05,
             flange_engagement_mm: 3.0,
             max_shift_mm: 30.0,
+            conformal_penetration_share: 0.55,
+            reference_load_n: 56_000.0,
         }
     }
 }
@@ -224,7 +242,7 @@ pub fn build_table_with_report(
     let settings = &mut settings;
     loop {
         check_inputs(left_wheel, right_wheel, rail, track, settings)?;
-        let solver = Solver::new(left_wheel, right_wheel, rail, track, settings)?;
+        let solver = Solver::new(left_wheel, right_wheel, rail, track, material, settings)?;
         let n = ((settings.last_shift_mm - settings.first_shift_mm) / settings.step_mm + 1e-9)
             .floor() as usize
             + 1;
@@ -248,17 +266,8 @@ pub fn build_table_with_report(
             phi = st.roll_rad;
             states[i] = st;
         }
-        let e_star = material.e_star_pa();
         for st in &mut states {
             st.rise_mm -= centred.rise_mm;
-            for c in [
-                &mut st.left,
-                &mut st.right,
-                &mut st.left_flange.contact,
-                &mut st.right_flange.contact,
-            ] {
-                attach_hertz_kalker(c, e_star, material.poisson);
-            }
         }
         let report = report(&states, settings);
         let table =
@@ -363,6 +372,21 @@ fn check_inputs(
     }
     if !settings.max_shift_mm.is_finite() {
         return bad("max_shift_mm", settings.max_shift_mm, "must be finite");
+    }
+    let share = settings.conformal_penetration_share;
+    if !(share.is_finite() && (0.0..1.0).contains(&share)) {
+        return bad(
+            "conformal_penetration_share",
+            share,
+            "must lie in [0, 1) (0: pure Hertz)",
+        );
+    }
+    if !(settings.reference_load_n.is_finite() && settings.reference_load_n > 0.0) {
+        return bad(
+            "reference_load_n",
+            settings.reference_load_n,
+            "must be positive and finite",
+        );
     }
     if !settings.yaw_rad_per_mm.is_finite()
         || (settings.yaw_rad_per_mm * settings.first_shift_mm).abs() > 0.2
@@ -522,6 +546,16 @@ struct Solver<'a> {
     left: WheelSide<'a>,
     right: WheelSide<'a>,
     yaw_rad_per_mm: f64,
+    hertz: HertzData,
+}
+
+/// What the Hertz and Kalker data of a contact need.
+#[derive(Clone, Copy)]
+struct HertzData {
+    e_star_pa: f64,
+    poisson: f64,
+    share: f64,
+    load_n: f64,
 }
 
 /// A wheel point placed in track coordinates.
@@ -543,9 +577,16 @@ impl<'a> Solver<'a> {
         right: &'a Profile,
         rail: &'a Profile,
         track: &TrackGeometry,
+        material: &Material,
         settings: &TableSettings,
     ) -> Result<Self, GeometryError> {
         let track_rail = TrackRail::new(rail, track, settings.rail_grid_mm)?;
+        let hertz = HertzData {
+            e_star_pa: material.e_star_pa(),
+            poisson: material.poisson,
+            share: settings.conformal_penetration_share,
+            load_n: settings.reference_load_n,
+        };
         let datum = 0.5 * track.back_to_back_mm + settings.wheel_datum_from_flange_back_mm;
         let side = |p: &'a Profile, sign: f64| {
             let (lo, flange) = split_point(p, settings.flange_split_angle_rad);
@@ -565,6 +606,7 @@ impl<'a> Solver<'a> {
             left: side(left, -1.0),
             right: side(right, 1.0),
             yaw_rad_per_mm: settings.yaw_rad_per_mm,
+            hertz,
         })
     }
 
@@ -801,7 +843,7 @@ impl<'a> Solver<'a> {
         let pl = self.place(w, s, sp, cp, yaw, y_w);
         let (_, dzr) = self.rail_at(w.sign, pl.y).unwrap_or((0.0, 0.0));
         let rail_y = self.track_rail.own_y_at(w.sign * pl.y);
-        WheelContact {
+        let mut c = WheelContact {
             wheel_y_mm: y_w,
             rail_y_mm: rail_y,
             rolling_radius_mm: w.r0_mm + w.profile.height_at(y_w),
@@ -810,7 +852,13 @@ impl<'a> Solver<'a> {
             wheel_curvature_per_mm: w.profile.surface_curvature_at(y_w),
             rail_curvature_per_mm: self.rail.surface_curvature_at(rail_y),
             ..Default::default()
-        }
+        };
+        // The vertical gap seen along the normal of a contact inclined by δ.
+        let g0 = self.gap(w, s, sp, cp, yaw, y_w);
+        let cos = c.contact_angle_rad.cos().abs();
+        let rise = |y: f64| (self.gap(w, s, sp, cp, yaw, y) - g0) * cos;
+        attach_hertz_kalker(&mut c, &self.hertz, rise, w.profile);
+        c
     }
 
     /// Horizontal clearance of the flange part to the gauge side, wheelset at height h.
@@ -856,17 +904,22 @@ impl<'a> Solver<'a> {
             .unwrap_or(w.sign * pl.y);
         let rail_y = self.track_rail.own_y_at(yg);
         let (_, dzr) = self.track_rail.eval(yg);
+        let mut contact = WheelContact {
+            wheel_y_mm: y,
+            rail_y_mm: rail_y,
+            rolling_radius_mm: w.r0_mm + p.height_at(y),
+            contact_angle_rad: dzr.atan(),
+            wheel_curvature_per_mm: p.surface_curvature_at(y),
+            rail_curvature_per_mm: self.rail.surface_curvature_at(rail_y),
+            ..Default::default()
+        };
+        // The horizontal gap seen along the normal of a flank inclined by δ.
+        let sin = contact.contact_angle_rad.sin().abs();
+        let rise = |yy: f64| (lateral(yy) - gap) * sin;
+        attach_hertz_kalker(&mut contact, &self.hertz, rise, p);
         FlangeContact {
             gap_mm: gap,
-            contact: WheelContact {
-                wheel_y_mm: y,
-                rail_y_mm: rail_y,
-                rolling_radius_mm: w.r0_mm + p.height_at(y),
-                contact_angle_rad: dzr.atan(),
-                wheel_curvature_per_mm: p.surface_curvature_at(y),
-                rail_curvature_per_mm: self.rail.surface_curvature_at(rail_y),
-                ..Default::default()
-            },
+            contact,
         }
     }
 }
@@ -925,8 +978,15 @@ fn golden_min(f: impl Fn(f64) -> f64, mut a: f64, mut b: f64) -> f64 {
     0.5 * (a + b)
 }
 
-/// Fills the Hertz semi-axes per N^(1/3) and Kalker's coefficients of a contact.
-fn attach_hertz_kalker(c: &mut WheelContact, e_star_pa: f64, poisson: f64) {
+/// Fills the Hertz semi-axes per N^(1/3) and Kalker's coefficients of a contact;
+/// `rise(y)` is the normal separation of the undeformed surfaces at wheel point y
+/// relative to the contact point, mm (for the conformal cut, `HertzData::share`).
+fn attach_hertz_kalker(
+    c: &mut WheelContact,
+    h: &HertzData,
+    rise: impl Fn(f64) -> f64,
+    wheel: &Profile,
+) {
     if c.rolling_radius_mm <= 0.0 {
         return;
     }
@@ -935,17 +995,81 @@ fn attach_hertz_kalker(c: &mut WheelContact, e_star_pa: f64, poisson: f64) {
     let a_curv = 0.5 * c.contact_angle_rad.cos() / (c.rolling_radius_mm * 1e-3);
     let b_raw = 0.5 * (c.wheel_curvature_per_mm + c.rail_curvature_per_mm) * 1e3;
     // At a true gap minimum B ≥ 0; conformal contacts (B → 0) get the flattest ellipse
-    // the Hertz solution admits rather than an error.
+    // the Hertz solution admits rather than an error, and then the conformal cut.
     let b_curv = b_raw.max(1e-4 * a_curv);
-    if let Ok(e) = hertz_ellipse(1.0, a_curv, b_curv, e_star_pa) {
-        c.a_mm_per_cbrt_n = e.a_m * 1e3;
-        c.b_mm_per_cbrt_n = e.b_m * 1e3;
-        let k = creep_coefficients(e.a_m / e.b_m, poisson);
-        c.c11 = k.c11;
-        c.c22 = k.c22;
-        c.c23 = k.c23;
-        c.c33 = k.c33;
+    let Ok(e) = hertz_ellipse(1.0, a_curv, b_curv, h.e_star_pa) else {
+        return;
+    };
+    let (mut a_mm, mut b_mm) = (e.a_m * 1e3, e.b_m * 1e3);
+    if h.share > 0.0
+        && let Ok(at_load) = hertz_ellipse(h.load_n, a_curv, b_curv, h.e_star_pa)
+    {
+        let cos = c.contact_angle_rad.cos().abs().max(1e-3);
+        let depth = h.share * at_load.approach_m * 1e3;
+        let hertz_half_y = at_load.b_m * 1e3 * cos;
+        let (lo, hi) = (wheel.y0_mm(), wheel.y_end_mm());
+        let reach =
+            |dir: f64| conformal_reach(&rise, c.wheel_y_mm, dir, depth, hertz_half_y, lo, hi);
+        // Only a band closed on both sides inside Hertz's ellipse is cut: an ordinary
+        // contact's surfaces part beyond it (by ≈ √(ε/0.5) on a sphere), and one open
+        // side means the ellipse does not overreach there.
+        if let (Some(l), Some(r)) = (reach(-1.0), reach(1.0)) {
+            // The band [y − l, y + r].
+            let half_y = 0.5 * (l + r);
+            if half_y < hertz_half_y {
+                let ratio = half_y / hertz_half_y;
+                b_mm *= ratio;
+                a_mm /= ratio;
+                c.band_offset_mm = 0.5 * (r - l);
+            }
+        }
     }
+    c.a_mm_per_cbrt_n = a_mm;
+    c.b_mm_per_cbrt_n = b_mm;
+    let k = creep_coefficients(a_mm / b_mm, h.poisson);
+    c.c11 = k.c11;
+    c.c22 = k.c22;
+    c.c23 = k.c23;
+    c.c33 = k.c33;
+}
+
+/// Distance from `y0` in direction `dir` at which the surfaces part by more than
+/// `depth`, mm; `None` when they stay closer out to `limit` (Hertz's own half-width:
+/// no cut). The profile's ends bound the band.
+fn conformal_reach(
+    rise: &impl Fn(f64) -> f64,
+    y0: f64,
+    dir: f64,
+    depth: f64,
+    limit: f64,
+    lo: f64,
+    hi: f64,
+) -> Option<f64> {
+    const STEP_MM: f64 = 0.25;
+    let mut inside = 0.0;
+    let mut d = STEP_MM;
+    while d <= limit {
+        let y = y0 + dir * d;
+        if y < lo || y > hi {
+            return Some(d.min((if dir < 0.0 { y0 - lo } else { hi - y0 }).max(0.0)));
+        }
+        if rise(y) > depth {
+            // Bisect the crossing to a hundredth of the step.
+            let mut out = d;
+            for _ in 0..5 {
+                let m = 0.5 * (inside + out);
+                if rise(y0 + dir * m) > depth {
+                    out = m;
+                } else {
+                    inside = m;
+                }
+            }
+            return Some(0.5 * (inside + out));
+        }
+        inside = d;
+        d += STEP_MM;
+    }
+    None
 }
 
 fn report(states: &[WheelsetContactState], settings: &TableSettings) -> GeometryReport {
@@ -1335,6 +1459,122 @@ mod tests {
         let b = 0.5 * (c.wheel_curvature_per_mm + c.rail_curvature_per_mm) * 1e3;
         let e = hertz_ellipse(1.0, a, b, Material::default().e_star_pa()).unwrap();
         assert!((e.a_m * 1e3 - c.a_mm_per_cbrt_n).abs() < 1e-12);
+    }
+
+    fn hertz_data(share: f64) -> HertzData {
+        let m = Material::default();
+        HertzData {
+            e_star_pa: m.e_star_pa(),
+            poisson: m.poisson,
+            share,
+            load_n: 56e3,
+        }
+    }
+
+    /// A tread contact at y = 0 whose wheel is the rail crown's mirror (R 300 mm).
+    fn conformal_contact() -> WheelContact {
+        WheelContact {
+            rolling_radius_mm: 460.0,
+            wheel_curvature_per_mm: -1.0 / 300.0,
+            rail_curvature_per_mm: 1.0 / 300.0,
+            ..Default::default()
+        }
+    }
+
+    #[test]
+    fn a_conformal_contact_is_cut_to_the_band_where_the_surfaces_touch() {
+        // The wheel hugs the R 300 mm crown over ±10 mm and runs on along its tangents,
+        // which part from the circle by d²/(2R) at d mm past the band's edge; so the
+        // surfaces are closer than the depth ε·δ out to 10 + √(2R·ε·δ) mm on each side.
+        // Hertz alone (B → 0) spreads the contact over metres.
+        let rise = |y: f64| {
+            let d = (y.abs() - 10.0).max(0.0);
+            d * d / 600.0
+        };
+        let wheel = Profile::s1002();
+        let mut hertz = conformal_contact();
+        attach_hertz_kalker(&mut hertz, &hertz_data(0.0), rise, &wheel);
+        let mut cut = conformal_contact();
+        attach_hertz_kalker(&mut cut, &hertz_data(0.55), rise, &wheel);
+        let n13 = 56e3f64.cbrt();
+        let a_curv = 0.5 / 0.46;
+        let e =
+            hertz_ellipse(56e3, a_curv, 1e-4 * a_curv, Material::default().e_star_pa()).unwrap();
+        let expected = 10.0 + (600.0 * 0.55 * e.approach_m * 1e3).sqrt();
+        let got = cut.b_mm_per_cbrt_n * n13;
+        assert!(
+            (got - expected).abs() < 0.02,
+            "cut half-width {got} mm, expected {expected}"
+        );
+        assert!(hertz.b_mm_per_cbrt_n * n13 > 20.0 * expected);
+        // Same area: the load is carried by the same mean pressure.
+        let area = |c: &WheelContact| c.a_mm_per_cbrt_n * c.b_mm_per_cbrt_n;
+        assert!((area(&cut) / area(&hertz) - 1.0).abs() < 1e-12);
+        // Kalker's coefficients follow the new, far less slender shape.
+        let shape = |c: &WheelContact| c.a_mm_per_cbrt_n / c.b_mm_per_cbrt_n;
+        assert!(shape(&cut) > 100.0 * shape(&hertz));
+        assert!(cut.c11 > hertz.c11);
+        assert_eq!(cut.band_offset_mm, 0.0);
+        // A band hugging the crown only on the contact's +y side (out to 8 mm) is
+        // centred there: [y − √(2Rεδ), y + 8 + √(2Rεδ)].
+        let one_sided = |y: f64| {
+            let d = if y < 0.0 { -y } else { (y - 8.0).max(0.0) };
+            d * d / 600.0
+        };
+        let mut c = conformal_contact();
+        attach_hertz_kalker(&mut c, &hertz_data(0.55), one_sided, &wheel);
+        let edge = expected - 10.0;
+        let half = c.b_mm_per_cbrt_n * n13;
+        assert!((half - (edge + 4.0)).abs() < 0.02, "{half}");
+        assert!(
+            (c.band_offset_mm - 4.0).abs() < 0.02,
+            "{}",
+            c.band_offset_mm
+        );
+    }
+
+    #[test]
+    fn a_non_conformal_contact_keeps_its_hertz_ellipse() {
+        // A flat tread on the R 300 mm crown: the gap is y²/600 mm, the surfaces are
+        // closer than ε·δ only inside Hertz's own ellipse, so nothing is cut.
+        let rise = |y: f64| y * y / 600.0;
+        let c0 = WheelContact {
+            rolling_radius_mm: 460.0,
+            rail_curvature_per_mm: 1.0 / 300.0,
+            ..Default::default()
+        };
+        let (mut hertz, mut cut) = (c0, c0);
+        attach_hertz_kalker(&mut hertz, &hertz_data(0.0), rise, &Profile::s1002());
+        attach_hertz_kalker(&mut cut, &hertz_data(0.55), rise, &Profile::s1002());
+        assert_eq!(hertz, cut);
+        assert!(hertz.b_mm_per_cbrt_n > 0.0);
+    }
+
+    #[test]
+    fn new_s1002_keeps_its_hertz_contacts_except_the_tread_point_at_the_flange_root() {
+        let cut = standard().0;
+        let hertz = s1002_on_uic60(&TableSettings {
+            conformal_penetration_share: 0.0,
+            ..Default::default()
+        })
+        .0;
+        let n13 = 56e3f64.cbrt();
+        for (i, (c, h)) in cut.states().iter().zip(hertz.states()).enumerate() {
+            let shift = cut.first_shift_mm() + i as f64 * cut.step_mm();
+            assert_eq!(c.right_flange, h.right_flange, "flange at {shift} mm");
+            assert_eq!(c.left_flange, h.left_flange, "flange at {shift} mm");
+            if shift.abs() <= 8.5 {
+                assert_eq!((c.left, c.right), (h.left, h.right), "treads at {shift} mm");
+            }
+        }
+        // With the flange on the rail the right tread contact sits at the flange root,
+        // where the root's concave arc meets the rail's crown nearly conformally: Hertz
+        // spreads it over ±200 mm, the surfaces touch over ±12 mm.
+        let (c, h) = (state_at(&cut, 10.0).right, state_at(&hertz, 10.0).right);
+        assert!(c.wheel_y_mm < -32.0);
+        assert!(h.b_mm_per_cbrt_n * n13 > 100.0, "{h:?}");
+        let half = c.b_mm_per_cbrt_n * n13 * c.contact_angle_rad.cos();
+        assert!(half > 3.0 && half < 15.0, "{c:?}");
     }
 
     #[test]

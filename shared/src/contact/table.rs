@@ -41,6 +41,10 @@ pub struct WheelContact {
     pub a_mm_per_cbrt_n: f64,
     /// Hertz semi-axis across the rolling direction for 1 N, mm.
     pub b_mm_per_cbrt_n: f64,
+    /// Where a conformal contact's band is centred on the wheel, relative to the
+    /// contact point, mm (0 for a Hertz contact; see `TableSettings::
+    /// conformal_penetration_share`).
+    pub band_offset_mm: f64,
     /// Kalker's linear creep coefficients for this ellipse's a/b (dimensionless).
     pub c11: f64,
     pub c22: f64,
@@ -290,6 +294,7 @@ fn lerp_wheel(a: &WheelContact, b: &WheelContact, t: f64) -> WheelContact {
         rail_curvature_per_mm: lerp(a.rail_curvature_per_mm, b.rail_curvature_per_mm, t),
         a_mm_per_cbrt_n: lerp(a.a_mm_per_cbrt_n, b.a_mm_per_cbrt_n, t),
         b_mm_per_cbrt_n: lerp(a.b_mm_per_cbrt_n, b.b_mm_per_cbrt_n, t),
+        band_offset_mm: lerp(a.band_offset_mm, b.band_offset_mm, t),
         c11: lerp(a.c11, b.c11, t),
         c22: lerp(a.c22, b.c22, t),
         c23: lerp(a.c23, b.c23, t),

@@ -432,12 +432,11 @@ mod tests {
 
     #[test]
     #[ignore = "fails: on the curvy line (40 % R 400 m, default coefficients, naive loop, seed \
-                3) ΔS 1500 km gives 55 693 km, 750 km 87 103 km (+56 %; measured 2026-12-17 \
-                with the widened contact tables, 2026-12-16 56 190 / 139 979, earlier builds \
-                51 641 / 83 975): coarse updates let the flank run into a qR \
-                collapse. With max_update_depth_mm = 0.01 both end on the tread (hollow), \
-                222 984 vs 212 202 km (−4.8 %, ~800 updates, ~2.5 min each), still above 3 % \
-                for one seed (issue 4); ~1 min as written"]
+                3) ΔS 1500 km gives 44 691 km, 750 km 52 217 km (+17 %, both qR; measured \
+                2026-12-17 with the conformal contact cut; pure Hertz gave 55 693 / 87 103, \
+                +56 %): a coarse update still wears the flank ahead of its contact. Seed 1: \
+                51 743 / 55 879 / 59 529 / 67 540 km at 1500 / 750 / 375 / 187.5 km steps, \
+                72 481 km with max_update_depth_mm = 0.01 (issue 4); ~25 s as written"]
     fn halving_the_step_moves_the_mileage_by_less_than_3_percent() {
         // The curvy line at the default coefficients (~36 and ~71 steps), naive loop in
         // both (load reuse perturbs μ by a few per cent on its own, see the reuse test),
@@ -460,9 +459,10 @@ mod tests {
     fn with_error_control_halving_the_step_moves_the_mileage_by_less_than_3_percent() {
         // The same curvy line with the updates' error control at 0.01 mm (issue 4):
         // the update lengths follow the wear, not ΔS, so halving ΔS may only move μ by
-        // the control's own error. Measured 211 468 km at 1500 and 208 832 km at 750
-        // (seed 1, both hollow, ≈ 1 000 updates, ≈ 4 min each on one core); the plain
-        // loop moves by +63 % (the ignored test above).
+        // the control's own error. With pure Hertz ellipses: 211 468 km at 1500 and
+        // 208 832 km at 750 (seed 1, both hollow, ≈ 1 000 updates, ≈ 4 min each); with
+        // the conformal contact cut both end at qR; the plain loop
+        // moves by +8 % (the ignored test above, seed 1).
         let mut a = Study::default();
         a.mileage.reuse_tolerance_mm = 0.0;
         a.mileage.update_tolerance_mm = 0.01;
@@ -481,9 +481,9 @@ mod tests {
             (ma - mb).abs() < 0.03 * mb,
             "ΔS 1500: {ma} km, 750: {mb} km"
         );
-        // The control ends on the tread, where short plain steps end too.
-        assert_eq!(ra.governing, Some(Condition::Hollow));
-        assert_eq!(rb.governing, Some(Condition::Hollow));
+        // The control ends where short plain steps end too: the flange sharpens (qR).
+        assert_eq!(ra.governing, Some(Condition::Qr));
+        assert_eq!(rb.governing, Some(Condition::Qr));
     }
 
     #[test]
@@ -545,12 +545,11 @@ mod tests {
     }
 
     #[test]
-    #[ignore = "fails: reuse at the published 0.1 mm tolerance gives μ 21 385 km against the \
-                naive loop's 89 748 km (−76 %; 2026-12-17, 2026-12-16 21 889, earlier 30 057 \
-                vs 64 736): holding \
-                loads over 0.1 mm of wear is the same \
-                coarse update that shortens μ in the step test (issue 4); the default \
-                tolerance is 0.02 mm; ~1 min in release"]
+    #[ignore = "fails: reuse at the published 0.1 mm tolerance gives μ 24 603 km against the \
+                naive loop's 21 062 km (+17 %; 2026-12-17 with the conformal contact cut; \
+                pure Hertz gave 21 385 vs 89 748): holding loads over 0.1 mm of wear is the \
+                same coarse update that moves μ in the step test (issue 4); the default \
+                tolerance is 0.02 mm; ~30 s in release"]
     fn reusing_wear_loads_moves_the_mileage_by_less_than_2_percent() {
         // Reuse happens where a step moves the profiles by less than the tolerance: a
         // line of one R 400 m curve (two loads per step: both hands) in steps of 200 km,

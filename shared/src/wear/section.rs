@@ -442,18 +442,19 @@ fn integrate(
                 b_m: t.b_m,
             });
             let hw_mm = t.b_m * 1e3 * t.contact.contact_angle_rad.cos().abs();
+            let centre_mm = t.contact.wheel_y_mm + t.contact.band_offset_mm;
             deposit(
                 &mut wear[i],
                 g.y0_mm,
                 g.dy_mm,
-                t.contact.wheel_y_mm,
+                centre_mm,
                 hw_mm,
                 rate * ds_sample,
             );
             mark_curvature(
                 &mut curv[i],
                 g,
-                t.contact.wheel_y_mm,
+                centre_mm,
                 hw_mm,
                 t.contact.rail_curvature_per_mm,
             );
@@ -468,18 +469,19 @@ fn integrate(
                 });
                 flange_mass[i] += rate * ds_sample;
                 let hw_mm = f.b_m * 1e3 * f.contact.contact_angle_rad.cos().abs();
+                let centre_mm = f.contact.wheel_y_mm + f.contact.band_offset_mm;
                 deposit(
                     &mut wear[i],
                     g.y0_mm,
                     g.dy_mm,
-                    f.contact.wheel_y_mm,
+                    centre_mm,
                     hw_mm,
                     rate * ds_sample,
                 );
                 mark_curvature(
                     &mut curv[i],
                     g,
-                    f.contact.wheel_y_mm,
+                    centre_mm,
                     hw_mm,
                     f.contact.rail_curvature_per_mm,
                 );
