@@ -150,6 +150,56 @@ impl Default for TableSettings {
     }
 }
 
+/// The scenario's `[contact]` table: the conformal cut of the contact tables (see
+/// [`TableSettings::conformal_penetration_share`] and `reference_load_n`).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ContactSettings {
+    pub conformal_penetration_share: f64,
+    pub reference_load_n: f64,
+}
+
+impl Default for ContactSettings {
+    fn default() -> Self {
+        let t = TableSettings::default();
+        Self {
+            conformal_penetration_share: t.conformal_penetration_share,
+            reference_load_n: t.reference_load_n,
+        }
+    }
+}
+
+impl ContactSettings {
+    /// The table settings with these values.
+    pub fn applied_to(&self, t: &TableSettings) -> TableSettings {
+        TableSettings {
+            conformal_penetration_share: self.conformal_penetration_share,
+            reference_load_n: self.reference_load_n,
+            ..t.clone()
+        }
+    }
+
+    /// ε in [0, 1) and a positive finite load; the error names the field.
+    pub fn check(&self) -> Result<(), GeometryError> {
+        let share = self.conformal_penetration_share;
+        if !(share.is_finite() && (0.0..1.0).contains(&share)) {
+            return Err(GeometryError::BadSetting {
+                field: "conformal_penetration_share",
+                value: share,
+                reason: "must lie in [0, 1) (0: pure Hertz)",
+            });
+        }
+        if !(self.reference_load_n.is_finite() && self.reference_load_n > 0.0) {
+            return Err(GeometryError::BadSetting {
+                field: "reference_load_n",
+                value: self.reference_load_n,
+                reason: "must be positive and finite",
+            });
+        }
+        Ok(())
+    }
+}
+
 /// Why a contact table could not be built.
 #[derive(Debug, thiserror::Error)]
 pub enum GeometryError {
@@ -373,21 +423,11 @@ fn check_inputs(
     if !settings.max_shift_mm.is_finite() {
         return bad("max_shift_mm", settings.max_shift_mm, "must be finite");
     }
-    let share = settings.conformal_penetration_share;
-    if !(share.is_finite() && (0.0..1.0).contains(&share)) {
-        return bad(
-            "conformal_penetration_share",
-            share,
-            "must lie in [0, 1) (0: pure Hertz)",
-        );
+    ContactSettings {
+        conformal_penetration_share: settings.conformal_penetration_share,
+        reference_load_n: settings.reference_load_n,
     }
-    if !(settings.reference_load_n.is_finite() && settings.reference_load_n > 0.0) {
-        return bad(
-            "reference_load_n",
-            settings.reference_load_n,
-            "must be positive and finite",
-        );
-    }
+    .check()?;
     if !settings.yaw_rad_per_mm.is_finite()
         || (settings.yaw_rad_per_mm * settings.first_shift_mm).abs() > 0.2
         || (settings.yaw_rad_per_mm * settings.last_shift_mm).abs() > 0.2

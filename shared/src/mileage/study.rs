@@ -78,10 +78,12 @@ impl Study {
             smoothing: s.smoothing,
             ..MileageSettings::default()
         };
+        let defaults = WearModelSettings::default();
         let mut model = WearModelSettings {
             track_geometry: s.track.clone(),
             wear_law: s.wear,
-            ..WearModelSettings::default()
+            table: s.contact.applied_to(&defaults.table),
+            ..defaults
         };
         model.section.dynamics = s.dynamics;
         Ok(Self {

@@ -4,7 +4,7 @@
 //! name the file, the TOML key and the value.
 //!
 //! Tables owned by other modules (`[track]` geometry, `[wear]` law, `[limits]`
-//! permitted dimensions, `[dynamics]` settings, `[smoothing]`) are one
+//! permitted dimensions, `[dynamics]` settings, `[smoothing]`, `[contact]`) are one
 //! `#[serde(default)] pub <name>: <Type>` field each on [`Scenario`]; adding another is
 //! a one-line change (plus `skip_serializing_if` at its default, as `[smoothing]` has,
 //! when it must not change the hash of the scenarios written before it).
@@ -22,6 +22,7 @@ pub use error::{Invalid, Problem, ScenarioError};
 pub use sweep::{Domain, Stiffness, SweepSpec};
 
 use crate::contact::geometry::TrackGeometry;
+use crate::contact::geometry::{ContactSettings, GeometryError};
 use crate::mileage::limits::PermittedDimensions;
 use crate::network::{Network, NetworkSpec, OperationModel, OperationSpec};
 use crate::vehicle::model::DynamicsSettings;
@@ -65,6 +66,10 @@ pub struct Scenario {
     /// existed keep their hash (and their sweep directories resume).
     #[serde(default, skip_serializing_if = "is_default_smoothing")]
     pub smoothing: SmoothingSettings,
+    /// The contact tables' conformal cut; left out of the canonical form at its
+    /// defaults, as `[smoothing]`.
+    #[serde(default, skip_serializing_if = "is_default_contact")]
+    pub contact: ContactSettings,
     #[serde(skip)]
     derived: Derived,
 }
@@ -81,6 +86,10 @@ fn rejected(key: String, e: &dyn std::fmt::Display) -> Invalid {
 
 fn is_default_smoothing(s: &SmoothingSettings) -> bool {
     *s == SmoothingSettings::default()
+}
+
+fn is_default_contact(c: &ContactSettings) -> bool {
+    *c == ContactSettings::default()
 }
 
 /// What loading derives from the tables (not part of the file, not hashed).
@@ -321,6 +330,13 @@ impl Scenario {
         self.smoothing
             .check()
             .map_err(|e| rejected(format!("smoothing.{}", e.field), &e))?;
+        self.contact.check().map_err(|e| {
+            let key = match &e {
+                GeometryError::BadSetting { field, .. } => format!("contact.{field}"),
+                _ => "contact".to_string(),
+            };
+            rejected(key, &e)
+        })?;
         let d = &self.dynamics;
         if !(d.time_step_s.is_finite() && d.time_step_s > 0.0) {
             return Err(Invalid::new(
@@ -438,13 +454,19 @@ impl Scenario {
     /// at their defaults included (`scenario show --full`).
     pub fn to_full_toml_string(&self) -> Result<String, ScenarioError> {
         let mut text = self.to_toml_string()?;
-        if is_default_smoothing(&self.smoothing) {
-            let table = toml::to_string(&self.smoothing).map_err(|e| ScenarioError::Serialize {
+        let serialize = |t: Result<String, toml::ser::Error>| {
+            t.map_err(|e| ScenarioError::Serialize {
                 origin: self.derived.origin.clone(),
                 message: e.to_string(),
-            })?;
+            })
+        };
+        if is_default_smoothing(&self.smoothing) {
             text.push_str("\n[smoothing]\n");
-            text.push_str(&table);
+            text.push_str(&serialize(toml::to_string(&self.smoothing))?);
+        }
+        if is_default_contact(&self.contact) {
+            text.push_str("\n[contact]\n");
+            text.push_str(&serialize(toml::to_string(&self.contact))?);
         }
         Ok(text)
     }

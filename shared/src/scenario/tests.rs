@@ -613,3 +613,56 @@ fn a_smoothing_table_is_read_and_checked_and_left_out_of_the_hash_at_its_default
     ));
     assert_names(&e, &["unknown field `spline_lenght_mm`", "[smoothing]"]);
 }
+
+#[test]
+fn a_contact_table_is_read_and_checked_and_left_out_of_the_hash_at_its_defaults() {
+    let paper = Scenario::paper();
+    let hertz = Scenario::from_toml_str(
+        &format!("{PAPER_TOML}\n[contact]\nconformal_penetration_share = 0.0\n"),
+        "paper.toml",
+    )
+    .unwrap();
+    let study = crate::mileage::study::Study::from_scenario(&hertz).unwrap();
+    assert_eq!(study.model.table.conformal_penetration_share, 0.0);
+    assert_eq!(study.model.table.reference_load_n, 56_000.0);
+    // The rest of the table settings stay the library's.
+    assert_eq!(study.model.table.step_mm, 0.1);
+    assert_ne!(
+        hertz.physics_hash_hex().unwrap(),
+        paper.physics_hash_hex().unwrap()
+    );
+    let paper_study = crate::mileage::study::Study::from_scenario(&paper).unwrap();
+    assert_eq!(paper_study.model.table.conformal_penetration_share, 0.55);
+    let defaults = Scenario::from_toml_str(
+        &format!("{PAPER_TOML}\n[contact]\nconformal_penetration_share = 0.55\n"),
+        "paper.toml",
+    )
+    .unwrap();
+    assert!(!paper.to_toml_string().unwrap().contains("[contact]"));
+    assert_eq!(defaults.hash_hex().unwrap(), paper.hash_hex().unwrap());
+    let full = paper.to_full_toml_string().unwrap();
+    assert!(
+        full.contains("\n[contact]\nconformal_penetration_share = 0.55\n"),
+        "{full}"
+    );
+    let full_back = Scenario::from_toml_str(&full, "full.toml").unwrap();
+    assert_eq!(full_back.hash_hex().unwrap(), paper.hash_hex().unwrap());
+    for (table, key, value) in [
+        (
+            "conformal_penetration_share = -0.1",
+            "contact.conformal_penetration_share",
+            "-0.1",
+        ),
+        (
+            "conformal_penetration_share = 1.0",
+            "contact.conformal_penetration_share",
+            "1",
+        ),
+        ("reference_load_n = 0.0", "contact.reference_load_n", "0"),
+    ] {
+        let e = error_of(&format!("{PAPER_TOML}\n[contact]\n{table}\n"));
+        assert_names(&e, &[key, value]);
+    }
+    let e = error_of(&format!("{PAPER_TOML}\n[contact]\nconformal_share = 0.5\n"));
+    assert_names(&e, &["unknown field `conformal_share`", "[contact]"]);
+}
