@@ -287,8 +287,9 @@ fn coarse_updates_note(sweep: &crate::scenario::SweepSpec) -> Option<String> {
     Some(format!(
         "Numerics: the realizations wore their profiles in {how}, without error control. \
          Updates deeper than {COARSE_UPDATE_DEPTH_MM} mm along the profile normal leave μ \
-         short of the value that shorter updates converge to, several-fold on tight-curve \
-         service (README, \"Step size matters on tight curves\"). Before reading an \
+         short of the value that shorter updates converge to, by a third or more on \
+         tight-curve service (README, \"Conformal contacts\" and \"Step size matters on \
+         tight curves\"). Before reading an \
          optimum off these maps, check it with sweep.update_tolerance_mm = 0.01 or \
          sweep.max_update_depth_mm = 0.01, or a shorter sweep.wear_step_km."
     ))
