@@ -1435,6 +1435,21 @@ mod tests {
             }
         }
         assert!(worst < tol, "largest difference {worst}");
+        // The conformal bands' middles too, to the reach's bisection (0.008 mm): the
+        // mirror keeps them in each wheel's own coordinates.
+        let mut offsets = 0.0f64;
+        let mut cut = 0;
+        for (p, q) in m.states().iter().zip(ba.states()) {
+            for (x, y) in [
+                (p.left.band_offset_mm, q.left.band_offset_mm),
+                (p.right.band_offset_mm, q.right.band_offset_mm),
+            ] {
+                offsets = offsets.max((x - y).abs());
+                cut += usize::from(y != 0.0);
+            }
+        }
+        assert!(cut > 0, "no conformal band to compare");
+        assert!(offsets < 0.01, "band middles differ by {offsets} mm");
         // And the two wheels really differ, so the test can tell a swap from none.
         let centred = |t: &WheelsetContactTable| state_at(t, 0.0);
         assert!((centred(&ab).left.wheel_y_mm - centred(&ab).right.wheel_y_mm).abs() > 0.5);
