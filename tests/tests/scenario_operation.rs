@@ -35,6 +35,7 @@ fn the_shown_paper_scenario_checks_and_is_the_built_in_one() {
     // --full prints the canonical form, which checks and hashes the same.
     let (ok, full, _) = run_wheelwear(&["scenario", "show", "--full", "paper"]);
     assert!(ok && full.contains("[vehicle.primary.x]") && full.contains("\n[smoothing]\n"));
+    assert!(full.contains("\n[contact]\nconformal_penetration_share = 0.55\n"));
     let canonical = Scenario::from_toml_str(&full, "full.toml").unwrap();
     assert_eq!(canonical.hash_hex().unwrap(), loaded.hash_hex().unwrap());
 }
@@ -79,6 +80,19 @@ fn an_invalid_scenario_fails_the_check_with_one_line_naming_file_and_key() {
     let (ok, _, err) = run_wheelwear(&["scenario", "check", path.to_str().unwrap()]);
     assert!(!ok && err.lines().count() == 1, "{err}");
     for part in ["bad.toml", "smoothing.spline_length_mm", "-2"] {
+        assert!(err.contains(part), "`{part}` missing: {err}");
+    }
+    // The commented [contact] block, switched on with ε outside [0, 1).
+    let contact = toml.replacen("# [contact]", "[contact]", 1).replacen(
+        "# conformal_penetration_share = 0.55 ",
+        "conformal_penetration_share = 1.5 ",
+        1,
+    );
+    assert_eq!(contact.matches("\n[contact]").count(), 1);
+    std::fs::write(&path, contact).unwrap();
+    let (ok, _, err) = run_wheelwear(&["scenario", "check", path.to_str().unwrap()]);
+    assert!(!ok && err.lines().count() == 1, "{err}");
+    for part in ["bad.toml", "contact.conformal_penetration_share", "1.5"] {
         assert!(err.contains(part), "`{part}` missing: {err}");
     }
 }
