@@ -69,31 +69,33 @@ fn an_invalid_scenario_fails_the_check_with_one_line_naming_file_and_key() {
         !ok && err.contains("unknown field `gird`") && err.contains("[sweep]"),
         "{err}"
     );
-    // The commented [smoothing] block, switched on with a negative spline length.
-    let smoothing = toml.replacen("# [smoothing]", "[smoothing]", 1).replacen(
-        "# spline_length_mm = 2.0 ",
-        "spline_length_mm = -2.0 ",
-        1,
-    );
-    assert_eq!(smoothing.matches("\n[smoothing]").count(), 1);
-    std::fs::write(&path, smoothing).unwrap();
-    let (ok, _, err) = run_wheelwear(&["scenario", "check", path.to_str().unwrap()]);
-    assert!(!ok && err.lines().count() == 1, "{err}");
-    for part in ["bad.toml", "smoothing.spline_length_mm", "-2"] {
-        assert!(err.contains(part), "`{part}` missing: {err}");
-    }
-    // The commented [contact] block, switched on with ε outside [0, 1).
-    let contact = toml.replacen("# [contact]", "[contact]", 1).replacen(
-        "# conformal_penetration_share = 0.55 ",
-        "conformal_penetration_share = 1.5 ",
-        1,
-    );
-    assert_eq!(contact.matches("\n[contact]").count(), 1);
-    std::fs::write(&path, contact).unwrap();
-    let (ok, _, err) = run_wheelwear(&["scenario", "check", path.to_str().unwrap()]);
-    assert!(!ok && err.lines().count() == 1, "{err}");
-    for part in ["bad.toml", "contact.conformal_penetration_share", "1.5"] {
-        assert!(err.contains(part), "`{part}` missing: {err}");
+    // The commented [smoothing] and [contact] blocks, switched on with a bad value.
+    let cases = [
+        (
+            "smoothing",
+            "spline_length_mm = 2.0 ",
+            "spline_length_mm = -2.0 ",
+            "-2",
+        ),
+        (
+            "contact",
+            "conformal_penetration_share = 0.55 ",
+            "conformal_penetration_share = 1.5 ",
+            "1.5",
+        ),
+    ];
+    for (table, line, bad_line, value) in cases {
+        let switched = toml
+            .replacen(&format!("# [{table}]"), &format!("[{table}]"), 1)
+            .replacen(&format!("# {line}"), bad_line, 1);
+        assert_eq!(switched.matches(&format!("\n[{table}]")).count(), 1);
+        std::fs::write(&path, switched).unwrap();
+        let (ok, _, err) = run_wheelwear(&["scenario", "check", path.to_str().unwrap()]);
+        assert!(!ok && err.lines().count() == 1, "{err}");
+        let key = format!("{table}.{}", bad_line.split(' ').next().unwrap_or_default());
+        for part in ["bad.toml", key.as_str(), value] {
+            assert!(err.contains(part), "`{part}` missing: {err}");
+        }
     }
 }
 

@@ -586,7 +586,7 @@ fn a_smoothing_table_is_read_and_checked_and_left_out_of_the_hash_at_its_default
     );
     let full_back = Scenario::from_toml_str(&full, "full.toml").unwrap();
     assert_eq!(full_back.hash_hex().unwrap(), paper.hash_hex().unwrap());
-    for (table, key, value) in [
+    let cases = [
         (
             "spline_length_mm = -1.0",
             "smoothing.spline_length_mm",
@@ -604,14 +604,20 @@ fn a_smoothing_table_is_read_and_checked_and_left_out_of_the_hash_at_its_default
             "smoothing.curvature_tolerance_per_mm",
             "-0.001",
         ),
-    ] {
-        let e = error_of(&format!("{PAPER_TOML}\n[smoothing]\n{table}\n"));
+    ];
+    assert_table_rejects("smoothing", &cases, "spline_lenght_mm");
+}
+
+/// Each `(line, key, value)` in a `[table]` added to the paper scenario is an error
+/// naming the key and the value; an unknown `typo` key is one naming it and the table.
+fn assert_table_rejects(table: &str, cases: &[(&str, &str, &str)], typo: &str) {
+    for (line, key, value) in cases {
+        let e = error_of(&format!("{PAPER_TOML}\n[{table}]\n{line}\n"));
         assert_names(&e, &[key, value]);
     }
-    let e = error_of(&format!(
-        "{PAPER_TOML}\n[smoothing]\nspline_lenght_mm = 4.0\n"
-    ));
-    assert_names(&e, &["unknown field `spline_lenght_mm`", "[smoothing]"]);
+    let e = error_of(&format!("{PAPER_TOML}\n[{table}]\n{typo} = 4.0\n"));
+    let (unknown, header) = (format!("unknown field `{typo}`"), format!("[{table}]"));
+    assert_names(&e, &[unknown.as_str(), header.as_str()]);
 }
 
 #[test]
@@ -647,7 +653,7 @@ fn a_contact_table_is_read_and_checked_and_left_out_of_the_hash_at_its_defaults(
     );
     let full_back = Scenario::from_toml_str(&full, "full.toml").unwrap();
     assert_eq!(full_back.hash_hex().unwrap(), paper.hash_hex().unwrap());
-    for (table, key, value) in [
+    let cases = [
         (
             "conformal_penetration_share = -0.1",
             "contact.conformal_penetration_share",
@@ -659,10 +665,6 @@ fn a_contact_table_is_read_and_checked_and_left_out_of_the_hash_at_its_defaults(
             "1",
         ),
         ("reference_load_n = 0.0", "contact.reference_load_n", "0"),
-    ] {
-        let e = error_of(&format!("{PAPER_TOML}\n[contact]\n{table}\n"));
-        assert_names(&e, &[key, value]);
-    }
-    let e = error_of(&format!("{PAPER_TOML}\n[contact]\nconformal_share = 0.5\n"));
-    assert_names(&e, &["unknown field `conformal_share`", "[contact]"]);
+    ];
+    assert_table_rejects("contact", &cases, "conformal_share");
 }
