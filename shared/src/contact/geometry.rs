@@ -10,7 +10,7 @@
 //! track's lateral coordinate. The wheels sit on the axle with their tread datums
 //! `back_to_back/2 + wheel_datum_from_flange_back_mm` from the wheelset centre. For a
 //! shift s and roll φ the vertical gap between each wheel and its rail is minimised
-//! over the wheel's profile (grid scan, then golden-section refinement on the
+//! over the wheel's profile (grid scan, then a bracketed refinement on the
 //! splines); the roll is the root of "left minimum gap = right minimum gap"
 //! (safeguarded Newton, the derivative from the envelope theorem) and the rise is
 //! minus that common gap.
@@ -475,6 +475,11 @@ struct TrackRail {
     own_y: Vec<f64>,
     /// Grid index of the highest point (gauge side lies below it).
     i_top: usize,
+    /// Gauge-side search start per band of a uniform height grid over [z_0, z_top]: the
+    /// first node at or above the band's lower edge.
+    gauge_start: Vec<usize>,
+    /// Height of one band, mm (0 when the gauge side has no height).
+    gauge_band_mm: f64,
 }
 
 impl TrackRail {
@@ -516,12 +521,45 @@ impl TrackRail {
             .max_by(|a, b| a.1.total_cmp(b.1))
             .map(|(i, _)| i)
             .unwrap_or(0);
+        // Four bands per node keep the forward scan of `gauge_y_at` to a node or two
+        // where the head flattens (many nodes per height band).
+        let bands = 4 * (i_top + 1);
+        let rise = z[i_top] - z[0];
+        let gauge_band_mm = if rise > 0.0 { rise / bands as f64 } else { 0.0 };
+        let gauge_start = (0..bands)
+            .map(|b| z[..=i_top].partition_point(|&v| v < z[0] + b as f64 * gauge_band_mm))
+            .collect();
         Ok(Self {
             offset_mm: offset,
             z: crate::profile::spline::GridSpline::new(y0, grid_mm, z),
             own_y: own,
             i_top,
+            gauge_start,
+            gauge_band_mm,
         })
+    }
+
+    /// First node k ≤ i_top with Z_k ≥ z (Z rises along [0, i_top]): the index a binary
+    /// search gives, from the band's start and a short scan (the flange search asks
+    /// this at every evaluation; the binary search's branches were 11 % of a table).
+    fn first_node_at_or_above(&self, z: f64) -> usize {
+        let zs = self.z.values();
+        let top = self.i_top;
+        let mut k = if self.gauge_band_mm > 0.0 {
+            let b = ((z - zs[0]) / self.gauge_band_mm).max(0.0) as usize;
+            self.gauge_start[b.min(self.gauge_start.len() - 1)]
+        } else {
+            0
+        };
+        // Either way the scans end at the binary search's index, also where the band's
+        // edge rounds above z.
+        while k > 0 && zs[k - 1] >= z {
+            k -= 1;
+        }
+        while k <= top && zs[k] < z {
+            k += 1;
+        }
+        k
     }
 
     fn y_range(&self) -> (f64, f64) {
@@ -550,10 +588,8 @@ impl TrackRail {
         if z > zs[self.i_top] || z < zs[0] {
             return None;
         }
-        // zs is increasing on [0, i_top]; binary search then one secant refinement.
-        let k = zs[..=self.i_top]
-            .partition_point(|&v| v < z)
-            .clamp(1, self.i_top.max(1));
+        // zs is increasing on [0, i_top]: the bracketing nodes, then Newton.
+        let k = self.first_node_at_or_above(z).clamp(1, self.i_top.max(1));
         let (z0, z1) = (zs[k - 1], zs[k]);
         let t = if z1 > z0 { (z - z0) / (z1 - z0) } else { 0.0 };
         let mut y = self.z.x0() + (k as f64 - 1.0 + t) * self.z.step();
@@ -750,7 +786,7 @@ impl<'a> Solver<'a> {
 
     /// Minimiser of the vertical gap in [a, b]: the root of its slope by Illinois
     /// regula falsi when the slope brackets one (the common case, a few evaluations),
-    /// else golden-section search (minimum on the zone edge, or a yawed wheel whose
+    /// else Brent's bracketed search (minimum on the zone edge, or a yawed wheel whose
     /// slope is not available in closed form).
     #[allow(clippy::too_many_arguments)]
     fn refine_tread(
@@ -763,9 +799,9 @@ impl<'a> Solver<'a> {
         a: f64,
         b: f64,
     ) -> f64 {
-        let golden = || golden_min(|y| self.gap(w, s, sp, cp, yaw, y), a, b);
+        let search = || bracketed_min(|y| self.gap(w, s, sp, cp, yaw, y), a, b);
         if yaw != 0.0 {
-            return golden();
+            return search();
         }
         let slope = |y: f64| {
             let p = self.place(w, s, sp, cp, yaw, y);
@@ -777,7 +813,7 @@ impl<'a> Solver<'a> {
         let (mut lo, mut hi) = (a, b);
         let (mut f_lo, mut f_hi) = (slope(lo), slope(hi));
         if !(f_lo < 0.0 && f_hi > 0.0) {
-            return golden();
+            return search();
         }
         let mut last_side = 0;
         let mut c = 0.5 * (lo + hi);
@@ -785,7 +821,7 @@ impl<'a> Solver<'a> {
             c = (lo * f_hi - hi * f_lo) / (f_hi - f_lo);
             let fc = slope(c);
             if fc.is_nan() {
-                return golden();
+                return search();
             }
             // Slope 1e-11 at a gap curvature ≥ 1e-3 /mm: position within 1e-8 mm.
             if fc.abs() < 1e-11 || hi - lo < 1e-9 {
@@ -935,7 +971,7 @@ impl<'a> Solver<'a> {
             };
         }
         let yk = y0 + best.1 as f64 * dy;
-        let y = golden_min(lateral, (yk - dy).max(flange_lo), (yk + dy).min(w.tread_lo));
+        let y = bracketed_min(lateral, (yk - dy).max(flange_lo), (yk + dy).min(w.tread_lo));
         let gap = lateral(y);
         let pl = self.place(w, s, sp, cp, yaw, y);
         let yg = self
@@ -995,27 +1031,90 @@ fn split_point(p: &Profile, angle_rad: f64) -> (f64, Option<f64>) {
     (p.y0_mm(), None)
 }
 
-fn golden_min(f: impl Fn(f64) -> f64, mut a: f64, mut b: f64) -> f64 {
-    let g = 0.5 * (5f64.sqrt() - 1.0);
-    let mut c = b - g * (b - a);
-    let mut d = a + g * (b - a);
-    let (mut fc, mut fd) = (f(c), f(d));
-    while b - a > 1e-7 {
-        if fc < fd {
-            b = d;
-            d = c;
-            fd = fc;
-            c = b - g * (b - a);
-            fc = f(c);
+/// Minimiser of `f` on [a, b] to within 5e-7 mm: Brent's method (parabolic steps
+/// through the three best points, golden-section steps where a parabola would leave
+/// the bracket or shrink it too slowly; Brent, *Algorithms for Minimization without
+/// Derivatives*, 1973, ch. 5). The flange search of every table sample runs it; golden
+/// section alone took ~33 evaluations per search, Brent ~10 on the smooth flank.
+/// Non-finite values (no gauge side below a wheel point) only ever take golden steps.
+fn bracketed_min(f: impl Fn(f64) -> f64, mut a: f64, mut b: f64) -> f64 {
+    // (3 − √5)/2: the golden section's smaller share.
+    const CG: f64 = 0.381_966_011_250_105_1;
+    // Absolute tolerance, mm. The gaps are differences of track coordinates of
+    // ~750 mm (rounding ~1e-13 mm), which hide a minimum of curvature 0.05/mm within
+    // ±√(1e-13/0.05) ≈ 1.4e-6 mm: a tighter search only chases rounding (with golden
+    // steps, as parabolas through rounding fail).
+    const TOL: f64 = 2.5e-7;
+    let mut x = a + CG * (b - a);
+    let (mut w, mut v) = (x, x);
+    let mut fx = f(x);
+    let (mut fw, mut fv) = (fx, fx);
+    // The last step and the one before it.
+    let (mut d, mut e) = (0.0f64, 0.0f64);
+    for _ in 0..200 {
+        let m = 0.5 * (a + b);
+        let tol2 = 2.0 * TOL;
+        if (x - m).abs() <= tol2 - 0.5 * (b - a) {
+            break;
+        }
+        let mut parabolic = false;
+        if e.abs() > TOL {
+            let r = (x - w) * (fx - fv);
+            let mut q = (x - v) * (fx - fw);
+            let mut p = (x - v) * q - (x - w) * r;
+            q = 2.0 * (q - r);
+            if q > 0.0 {
+                p = -p;
+            } else {
+                q = -q;
+            }
+            let before_last = e;
+            // Accept the parabola's step only if it is less than half the step before
+            // last and stays inside the bracket (false for NaN too).
+            if p.abs() < (0.5 * q * before_last).abs() && p > q * (a - x) && p < q * (b - x) {
+                e = d;
+                d = p / q;
+                let u = x + d;
+                if u - a < tol2 || b - u < tol2 {
+                    d = TOL.copysign(m - x);
+                }
+                parabolic = true;
+            }
+        }
+        if !parabolic {
+            e = if x >= m { a - x } else { b - x };
+            d = CG * e;
+        }
+        let u = if d.abs() >= TOL {
+            x + d
         } else {
-            a = c;
-            c = d;
-            fc = fd;
-            d = a + g * (b - a);
-            fd = f(d);
+            x + TOL.copysign(d)
+        };
+        let fu = f(u);
+        if fu <= fx {
+            if u >= x {
+                a = x;
+            } else {
+                b = x;
+            }
+            (v, fv) = (w, fw);
+            (w, fw) = (x, fx);
+            (x, fx) = (u, fu);
+        } else {
+            if u < x {
+                a = u;
+            } else {
+                b = u;
+            }
+            if fu <= fw || w == x {
+                (v, fv) = (w, fw);
+                (w, fw) = (u, fu);
+            } else if fu <= fv || v == x || v == w {
+                (v, fv) = (u, fu);
+            }
         }
     }
-    0.5 * (a + b)
+    x
 }
 
 /// Fills the Hertz semi-axes per N^(1/3) and Kalker's coefficients of a contact;
@@ -1041,12 +1140,13 @@ fn attach_hertz_kalker(
         return;
     };
     let (mut a_mm, mut b_mm) = (e.a_m * 1e3, e.b_m * 1e3);
-    if h.share > 0.0
-        && let Ok(at_load) = hertz_ellipse(h.load_n, a_curv, b_curv, h.e_star_pa)
-    {
+    if h.share > 0.0 && h.load_n > 0.0 {
+        // Hertz at the reference load from the unit-load solution: the semi-axes grow
+        // with N^(1/3), the approach with N^(2/3).
+        let cbrt_load = h.load_n.cbrt();
         let cos = c.contact_angle_rad.cos().abs().max(1e-3);
-        let depth = h.share * at_load.approach_m * 1e3;
-        let hertz_half_y = at_load.b_m * 1e3 * cos;
+        let depth = h.share * e.approach_m * 1e3 * cbrt_load * cbrt_load;
+        let hertz_half_y = b_mm * cbrt_load * cos;
         let (lo, hi) = (wheel.y0_mm(), wheel.y_end_mm());
         let reach =
             |dir: f64| conformal_reach(&rise, c.wheel_y_mm, dir, depth, hertz_half_y, lo, hi);
@@ -1194,6 +1294,79 @@ mod tests {
             settings,
         )
         .unwrap()
+    }
+
+    #[test]
+    fn the_bracketed_search_finds_minimisers_inside_and_on_the_edge_in_few_evaluations() {
+        use std::cell::Cell;
+        let count = Cell::new(0usize);
+        // (function, bracket, true minimiser)
+        type Case<'a> = (&'a dyn Fn(f64) -> f64, f64, f64, f64);
+        let cases: [Case; 6] = [
+            (&|x| (x - 0.3).powi(2), -1.0, 1.0, 0.3),
+            (
+                &|x| (x + 29.4).powi(4) + 0.1 * (x + 29.4).powi(2),
+                -31.0,
+                -28.0,
+                -29.4,
+            ),
+            // A flank-like gap: steep on one side, flat on the other.
+            (&|x| (3.0 * x).exp() - 3.0 * x, -1.0, 2.0, 0.0),
+            // Kink (two contact points meeting).
+            (&|x| (x - 0.7).abs(), 0.0, 1.0, 0.7),
+            // Minimum on the bracket's edge.
+            (&|x| x, 2.0, 3.0, 2.0),
+            // No gauge side below part of the bracket.
+            (
+                &|x| {
+                    if x < -0.5 {
+                        f64::INFINITY
+                    } else {
+                        (x - 0.1).powi(2)
+                    }
+                },
+                -1.0,
+                1.0,
+                0.1,
+            ),
+        ];
+        for (k, (f, a, b, want)) in cases.into_iter().enumerate() {
+            count.set(0);
+            let x = bracketed_min(
+                |x| {
+                    count.set(count.get() + 1);
+                    f(x)
+                },
+                a,
+                b,
+            );
+            assert!((x - want).abs() < 6e-7, "case {k}: {x} vs {want}");
+            assert!(count.get() <= 60, "case {k}: {} evaluations", count.get());
+            if k < 3 {
+                // Smooth minima: parabolic steps, well under golden section's ~40.
+                assert!(count.get() <= 15, "case {k}: {} evaluations", count.get());
+            }
+        }
+    }
+
+    #[test]
+    fn the_gauge_side_search_finds_the_binary_searchs_node_at_every_height() {
+        // Heights on the band edges (where rounding could start the scan too high), on
+        // the nodes, between them and at the ends, on both the standard and a coarse grid.
+        for grid_mm in [0.1, 0.7] {
+            let r = TrackRail::new(&Profile::uic60(), &TrackGeometry::default(), grid_mm).unwrap();
+            let zs = r.z.values();
+            let top = r.i_top;
+            assert!(top > 20 && r.gauge_band_mm > 0.0, "top {top}");
+            let mut heights: Vec<f64> = zs[..=top].to_vec();
+            heights.extend((0..r.gauge_start.len()).map(|b| zs[0] + b as f64 * r.gauge_band_mm));
+            heights.extend(zs[..top].windows(2).map(|p| 0.5 * (p[0] + p[1])));
+            heights.extend([zs[0], zs[top], zs[0] - 1.0, zs[top] + 1.0]);
+            for z in heights {
+                let want = zs[..=top].partition_point(|&v| v < z);
+                assert_eq!(r.first_node_at_or_above(z), want, "z = {z}, grid {grid_mm}");
+            }
+        }
     }
 
     fn state_at(t: &WheelsetContactTable, shift_mm: f64) -> WheelsetContactState {

@@ -434,26 +434,49 @@ mod tests {
 
     #[test]
     #[ignore = "fails: on the curvy line (40 % R 400 m, default coefficients, naive loop, seed \
-                3) ΔS 1500 km gives 44 691 km, 750 km 52 217 km (+17 %, both qR; measured \
-                2026-12-17 with the conformal contact cut; pure Hertz gave 55 693 / 87 103, \
-                +56 %): a coarse update still wears the flank ahead of its contact. Seed 1: \
-                51 743 / 55 879 / 59 529 / 67 540 km at 1500 / 750 / 375 / 187.5 km steps, \
-                72 481 km with max_update_depth_mm = 0.01 (issue 4); ~25 s as written"]
+                3) the mean μ of ΔS = 1450 / 1500 / 1550 km is 50 026 km, of 725 / 750 / 775 \
+                km 54 437 km (−8.1 %; all qR; measured 2026-12-17): a coarse update lets the \
+                leading wheelset's flange contact chatter between ≈ 35 % and ≈ 97 % of the \
+                curve from step to step where short steps settle near 50 %, which wears the \
+                flank faster (issue 4); ~30 s on 2 cores as written"]
     fn halving_the_step_moves_the_mileage_by_less_than_3_percent() {
-        // The curvy line at the default coefficients (~36 and ~71 steps), naive loop in
-        // both (load reuse perturbs μ by a few per cent on its own, see the reuse test),
-        // so only ΔS differs.
-        let mut a = Study::default();
-        a.mileage.reuse_tolerance_mm = 0.0;
-        let mut b = a.clone();
-        b.mileage.step_km = 750.0;
-        let s = a.vehicle_stiffness_mn_per_m();
-        let (ra, rb) = (mileage(&a, &curvy(), s), mileage(&b, &curvy(), s));
-        let (ma, mb) = (ra.mileage_km.unwrap(), rb.mileage_km.unwrap());
-        assert!(ra.steps.len() >= 10, "{} steps", ra.steps.len());
+        // The curvy line at the default coefficients (~33 and ~70 steps), naive loop in
+        // all runs (load reuse perturbs μ on its own, see the reuse test), so only ΔS
+        // differs. One run's μ is not a smooth function of ΔS: at 1500 km steps a ±3 %
+        // change of ΔS moves it by up to ±8 % (seed 3: 47 902 / 49 965 / 52 213 km at
+        // 1450 / 1500 / 1550 km; before the flange search's rounding-level change of
+        // 2026-12-17 51 432 / 44 691 / 52 197 km), as the flange contact of the leading
+        // wheelset flips between two regimes with the profile. So each step length is
+        // the mean of three neighbours ±1/30 apart, which averages that scatter without
+        // moving the step length the test is about.
+        let mut base = Study::default();
+        base.mileage.reuse_tolerance_mm = 0.0;
+        let s = base.vehicle_stiffness_mn_per_m();
+        let mean_at = |step_km: f64| {
+            let runs: Vec<f64> = std::thread::scope(|sc| {
+                let handles: Vec<_> = [29.0 / 30.0, 1.0, 31.0 / 30.0]
+                    .into_iter()
+                    .map(|f| {
+                        let mut st = base.clone();
+                        st.mileage.step_km = f * step_km;
+                        sc.spawn(move || mileage(&st, &curvy(), s))
+                    })
+                    .collect();
+                handles
+                    .into_iter()
+                    .map(|h| {
+                        let r = h.join().unwrap();
+                        assert!(r.steps.len() >= 10, "{} steps", r.steps.len());
+                        r.mileage_km.unwrap()
+                    })
+                    .collect()
+            });
+            (runs.iter().sum::<f64>() / 3.0, runs)
+        };
+        let ((ma, ra), (mb, rb)) = (mean_at(1500.0), mean_at(750.0));
         assert!(
             (ma - mb).abs() < 0.03 * mb,
-            "ΔS 1500: {ma} km, 750: {mb} km"
+            "ΔS ≈ 1500: {ma:.0} km {ra:?}, ≈ 750: {mb:.0} km {rb:?}"
         );
     }
 
@@ -463,8 +486,9 @@ mod tests {
         // the update lengths follow the wear, not ΔS, so halving ΔS may only move μ by
         // the control's own error. With pure Hertz ellipses: 211 468 km at 1500 and
         // 208 832 km at 750 (seed 1, both hollow, ≈ 1 000 updates, ≈ 4 min each); with
-        // the conformal contact cut both end at qR; the plain loop
-        // moves by +8 % (the ignored test above, seed 1).
+        // the conformal contact cut both end at qR; the plain loop's
+        // mean over three neighbouring step lengths moves by +8.8 % (the ignored test
+        // above, seed 3).
         let mut a = Study::default();
         a.mileage.reuse_tolerance_mm = 0.0;
         a.mileage.update_tolerance_mm = 0.01;

@@ -150,7 +150,15 @@ fn valley_curvature(z: &[f64], i: usize, dy: f64) -> f64 {
     }
     let d2 = (z[i - 1] - 2.0 * z[i] + z[i + 1]) / (dy * dy);
     let d1 = (z[i + 1] - z[i - 1]) / (2.0 * dy);
-    d2 / (1.0 + d1 * d1).powf(1.5)
+    d2 / arc_stretch(d1)
+}
+
+/// (1 + z'²)^(3/2), the arc-length factor of a curvature: as q·√q, a fraction of
+/// `powf`'s cost (the curvature checks evaluate it at every element and sweep).
+#[inline]
+fn arc_stretch(slope: f64) -> f64 {
+    let q = 1.0 + slope * slope;
+    q * q.sqrt()
 }
 
 /// Valley curvature of every element of a profile, 1/mm (see module docs).
@@ -361,7 +369,7 @@ fn push_arc_chain(
             let zr = z_before[i + 1] - d[i + 1];
             let zi = z_before[i] - d[i];
             let slope = (zr - zl) / (2.0 * dy);
-            let stretch = (1.0 + slope * slope).powf(1.5);
+            let stretch = arc_stretch(slope);
             let second = (zl - 2.0 * zi + zr) / (dy * dy);
             let excess = second - l * stretch;
             if excess <= 0.0 {
