@@ -571,11 +571,15 @@ mod tests {
     }
 
     #[test]
-    #[ignore = "fails: reuse at the published 0.1 mm tolerance gives μ 24 603 km against the \
-                naive loop's 21 062 km (+17 %; 2026-12-17 with the conformal contact cut; \
-                pure Hertz gave 21 385 vs 89 748): holding loads over 0.1 mm of wear is the \
-                same coarse update that moves μ in the step test (issue 4); the default \
-                tolerance is 0.02 mm; ~30 s in release"]
+    #[ignore = "fails, and cannot be decided at 2 % by single runs: reuse at the published \
+                0.1 mm tolerance gives μ 24 490 km against the naive loop's 21 962 km (+11.5 \
+                %; seed 3, 2026-12-17 after 3e2191f) but −2.3 % and −6.9 % at 190 and 210 km \
+                steps; over seeds 1–3 × steps 190 / 200 / 210 km the pairs differ by +3.5 ± \
+                2.4 % (mean ± standard error of 9; single pairs −7 … +13 %) with half the \
+                section runs, at 0.06 mm by +0.6 ± 3.4 % with a quarter fewer. One run's μ \
+                moves by up to ±8 % under any small change (README, 'One run's mileage'), \
+                so showing 2 % takes ~100 pairs (issue 4); the default tolerance is 0.02 \
+                mm; ~30 s in release"]
     fn reusing_wear_loads_moves_the_mileage_by_less_than_2_percent() {
         // Reuse happens where a step moves the profiles by less than the tolerance: a
         // line of one R 400 m curve (two loads per step: both hands) in steps of 200 km,
