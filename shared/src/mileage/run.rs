@@ -69,11 +69,12 @@ pub struct MileageSettings {
     /// 0 recomputes every step, the naive loop. Published loops hold the wear
     /// distribution fixed over ~0.1 mm of wear depth (Jendel, Wear 253 (2002) 89–99;
     /// physics.md §8); with pure Hertz ellipses that lag shortened one run's μ by 54 % on
-    /// an R 400 m line against the naive loop, with the conformal cut pairs of runs
-    /// differ by +3.5 ± 2.4 % (`reusing_wear_loads_moves_the_mileage_by_less_than_2_percent`:
-    /// within one run's scatter, not yet shown below 2 %). So the default stays 0.02 mm,
-    /// where loads are reused only while a step moves the profiles less than that
-    /// (gentle lines, tread-only wear) and the lag stays small. Plain updates only:
+    /// an R 400 m line against the naive loop; with the conformal cut 24 pairs of runs
+    /// there differ by +0.45 ± 1.37 % (mean ± standard error,
+    /// `reusing_wear_loads_moves_the_mileage_by_less_than_2_percent`; one pair alone
+    /// scatters by up to ±15 %). The default stays 0.02 mm, where loads are reused only
+    /// while a step moves the profiles less than that (gentle lines, tread-only wear),
+    /// until the built-in line is measured in pairs too. Plain updates only:
     /// under `max_update_depth_mm` or `update_tolerance_mm` every update computes its
     /// loads on its own profiles (the error control's end loads are the next update's
     /// start loads), since a load held over several short updates is a coarse update

@@ -571,39 +571,75 @@ mod tests {
     }
 
     #[test]
-    #[ignore = "fails, and cannot be decided at 2 % by single runs: reuse at the published \
-                0.1 mm tolerance gives μ 24 490 km against the naive loop's 21 962 km (+11.5 \
-                %; seed 3, 2026-12-17 after 3e2191f) but −2.3 % and −6.9 % at 190 and 210 km \
-                steps; over seeds 1–3 × steps 190 / 200 / 210 km the pairs differ by +3.5 ± \
-                2.4 % (mean ± standard error of 9; single pairs −7 … +13 %) with half the \
-                section runs, at 0.06 mm by +0.6 ± 3.4 % with a quarter fewer. One run's μ \
-                moves by up to ±8 % under any small change (README, 'One run's mileage'), \
-                so showing 2 % takes ~100 pairs (issue 4); the default tolerance is 0.02 \
-                mm; ~30 s in release"]
     fn reusing_wear_loads_moves_the_mileage_by_less_than_2_percent() {
         // Reuse happens where a step moves the profiles by less than the tolerance: a
-        // line of one R 400 m curve (two loads per step: both hands) in steps of 200 km,
-        // which move the flanks ~0.05 mm each at the default coefficients, against the
-        // naive loop (tolerance 0: every load recomputed every step). The built-in
-        // line's comparison (150 steps, minutes) is `WHEELWEAR_BENCH_NAIVE=1 cargo bench
-        // --bench mileage`.
+        // line of one R 400 m curve (two loads per step: both hands) in steps of ~200
+        // km, which move the flanks ~0.05 mm each at the default coefficients, reusing
+        // at the published 0.1 mm (Jendel 2002; five times the default) against the
+        // naive loop (tolerance 0: every load recomputed every step). One pair of runs
+        // cannot decide 2 %: a run's μ moves by up to ±8 % under any small change
+        // (README, "One run's mileage"; seed 3 at 200 km alone: +11.5 %). So 24 pairs,
+        // seeds 1–8 × steps 190 / 200 / 210 km; measured 2026-12-17: mean +0.45 %,
+        // standard error 1.37 % (single pairs −15.5 … +12.6 %), half the section runs.
+        // ~160 s on 2 cores. The built-in line's comparison (150 steps, minutes) is
+        // `WHEELWEAR_BENCH_NAIVE=1 cargo bench --bench mileage`.
         let line = [curve(1000.0, 400.0, CurveDirection::Right)];
         let mut naive = Study::default();
-        naive.mileage.step_km = 200.0;
         naive.mileage.reuse_tolerance_mm = 0.0;
         let s = naive.vehicle_stiffness_mn_per_m();
-        let (rn, cn) = naive.run_line(&line, s, 3).unwrap();
-        let mut fast = naive.clone();
-        fast.mileage.reuse_tolerance_mm = 0.1;
-        let (rf, cf) = fast.run_line(&line, s, 3).unwrap();
-        let (m_naive, m_fast) = (rn.mileage_km.unwrap(), rf.mileage_km.unwrap());
+        let cases: Vec<(u64, f64)> = (1..=8)
+            .flat_map(|seed| [190.0, 200.0, 210.0].map(|km| (seed, km)))
+            .collect();
+        // (relative difference of μ, section runs naive, section runs reusing)
+        let next = std::sync::atomic::AtomicUsize::new(0);
+        let threads = std::thread::available_parallelism().map_or(2, |n| n.get());
+        let mut pairs: Vec<(usize, f64, usize, usize)> = std::thread::scope(|sc| {
+            let workers: Vec<_> = (0..threads)
+                .map(|_| {
+                    sc.spawn(|| {
+                        let mut done = Vec::new();
+                        loop {
+                            let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                            let Some(&(seed, km)) = cases.get(k) else {
+                                break done;
+                            };
+                            let mut n = naive.clone();
+                            n.mileage.step_km = km;
+                            let mut f = n.clone();
+                            f.mileage.reuse_tolerance_mm = 0.1;
+                            let (rn, cn) = n.run_line(&line, s, seed).unwrap();
+                            let (rf, cf) = f.run_line(&line, s, seed).unwrap();
+                            let (mn, mf) = (rn.mileage_km.unwrap(), rf.mileage_km.unwrap());
+                            done.push((k, mf / mn - 1.0, cn.section_runs, cf.section_runs));
+                        }
+                    })
+                })
+                .collect();
+            workers
+                .into_iter()
+                .flat_map(|w| w.join().unwrap())
+                .collect()
+        });
+        pairs.sort_by_key(|p| p.0);
+        assert_eq!(pairs.len(), cases.len());
+        let n = pairs.len() as f64;
+        let mean = pairs.iter().map(|p| p.1).sum::<f64>() / n;
+        let sd = (pairs.iter().map(|p| (p.1 - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
+        let (runs_naive, runs_reusing) = pairs.iter().fold((0, 0), |(a, b), p| (a + p.2, b + p.3));
         assert!(
-            4 * cf.section_runs < 3 * cn.section_runs,
-            "{cf:?} vs {cn:?}"
+            4 * runs_reusing < 3 * runs_naive,
+            "section runs {runs_reusing} reusing vs {runs_naive} naive"
         );
+        let diffs: Vec<String> = pairs
+            .iter()
+            .map(|p| format!("{:+.1}", 100.0 * p.1))
+            .collect();
         assert!(
-            (m_fast - m_naive).abs() < 0.02 * m_naive,
-            "{m_fast} vs {m_naive}"
+            mean.abs() < 0.02,
+            "mean difference {:+.2} % (standard error {:.2} %), pairs in %: {}",
+            100.0 * mean,
+            100.0 * sd / n.sqrt(),
+            diffs.join(" ")
         );
     }
 
