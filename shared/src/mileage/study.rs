@@ -370,6 +370,35 @@ mod tests {
         study.run_line(line, s, 3).unwrap().0
     }
 
+    /// `f` of every case, in the cases' order, on as many threads as the machine has
+    /// cores (each run is deterministic, so the threading does not change a result).
+    fn on_all_cores<C: Sync, R: Send>(cases: &[C], f: impl Fn(&C) -> R + Sync) -> Vec<R> {
+        let next = std::sync::atomic::AtomicUsize::new(0);
+        let threads = std::thread::available_parallelism().map_or(2, |n| n.get());
+        let mut done: Vec<(usize, R)> = std::thread::scope(|sc| {
+            let workers: Vec<_> = (0..threads.min(cases.len()))
+                .map(|_| {
+                    sc.spawn(|| {
+                        let mut mine = Vec::new();
+                        loop {
+                            let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                            let Some(case) = cases.get(k) else {
+                                break mine;
+                            };
+                            mine.push((k, f(case)));
+                        }
+                    })
+                })
+                .collect();
+            workers
+                .into_iter()
+                .flat_map(|w| w.join().unwrap())
+                .collect()
+        });
+        done.sort_by_key(|d| d.0);
+        done.into_iter().map(|d| d.1).collect()
+    }
+
     #[test]
     fn on_straight_track_the_flanges_are_not_worn() {
         let mut study = scaled(20.0);
@@ -453,23 +482,12 @@ mod tests {
         base.mileage.reuse_tolerance_mm = 0.0;
         let s = base.vehicle_stiffness_mn_per_m();
         let mean_at = |step_km: f64| {
-            let runs: Vec<f64> = std::thread::scope(|sc| {
-                let handles: Vec<_> = [29.0 / 30.0, 1.0, 31.0 / 30.0]
-                    .into_iter()
-                    .map(|f| {
-                        let mut st = base.clone();
-                        st.mileage.step_km = f * step_km;
-                        sc.spawn(move || mileage(&st, &curvy(), s))
-                    })
-                    .collect();
-                handles
-                    .into_iter()
-                    .map(|h| {
-                        let r = h.join().unwrap();
-                        assert!(r.steps.len() >= 10, "{} steps", r.steps.len());
-                        r.mileage_km.unwrap()
-                    })
-                    .collect()
+            let runs = on_all_cores(&[29.0 / 30.0, 1.0, 31.0 / 30.0], |f| {
+                let mut st = base.clone();
+                st.mileage.step_km = f * step_km;
+                let r = mileage(&st, &curvy(), s);
+                assert!(r.steps.len() >= 10, "{} steps", r.steps.len());
+                r.mileage_km.unwrap()
             });
             (runs.iter().sum::<f64>() / 3.0, runs)
         };
@@ -591,48 +609,28 @@ mod tests {
             .flat_map(|seed| [190.0, 200.0, 210.0].map(|km| (seed, km)))
             .collect();
         // (relative difference of μ, section runs naive, section runs reusing)
-        let next = std::sync::atomic::AtomicUsize::new(0);
-        let threads = std::thread::available_parallelism().map_or(2, |n| n.get());
-        let mut pairs: Vec<(usize, f64, usize, usize)> = std::thread::scope(|sc| {
-            let workers: Vec<_> = (0..threads)
-                .map(|_| {
-                    sc.spawn(|| {
-                        let mut done = Vec::new();
-                        loop {
-                            let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                            let Some(&(seed, km)) = cases.get(k) else {
-                                break done;
-                            };
-                            let mut n = naive.clone();
-                            n.mileage.step_km = km;
-                            let mut f = n.clone();
-                            f.mileage.reuse_tolerance_mm = 0.1;
-                            let (rn, cn) = n.run_line(&line, s, seed).unwrap();
-                            let (rf, cf) = f.run_line(&line, s, seed).unwrap();
-                            let (mn, mf) = (rn.mileage_km.unwrap(), rf.mileage_km.unwrap());
-                            done.push((k, mf / mn - 1.0, cn.section_runs, cf.section_runs));
-                        }
-                    })
-                })
-                .collect();
-            workers
-                .into_iter()
-                .flat_map(|w| w.join().unwrap())
-                .collect()
+        let pairs = on_all_cores(&cases, |&(seed, km)| {
+            let mut n = naive.clone();
+            n.mileage.step_km = km;
+            let mut f = n.clone();
+            f.mileage.reuse_tolerance_mm = 0.1;
+            let (rn, cn) = n.run_line(&line, s, seed).unwrap();
+            let (rf, cf) = f.run_line(&line, s, seed).unwrap();
+            let (mn, mf) = (rn.mileage_km.unwrap(), rf.mileage_km.unwrap());
+            (mf / mn - 1.0, cn.section_runs, cf.section_runs)
         });
-        pairs.sort_by_key(|p| p.0);
         assert_eq!(pairs.len(), cases.len());
         let n = pairs.len() as f64;
-        let mean = pairs.iter().map(|p| p.1).sum::<f64>() / n;
-        let sd = (pairs.iter().map(|p| (p.1 - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
-        let (runs_naive, runs_reusing) = pairs.iter().fold((0, 0), |(a, b), p| (a + p.2, b + p.3));
+        let mean = pairs.iter().map(|p| p.0).sum::<f64>() / n;
+        let sd = (pairs.iter().map(|p| (p.0 - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
+        let (runs_naive, runs_reusing) = pairs.iter().fold((0, 0), |(a, b), p| (a + p.1, b + p.2));
         assert!(
             4 * runs_reusing < 3 * runs_naive,
             "section runs {runs_reusing} reusing vs {runs_naive} naive"
         );
         let diffs: Vec<String> = pairs
             .iter()
-            .map(|p| format!("{:+.1}", 100.0 * p.1))
+            .map(|p| format!("{:+.1}", 100.0 * p.0))
             .collect();
         assert!(
             mean.abs() < 0.02,
