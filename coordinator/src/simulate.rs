@@ -35,6 +35,12 @@ pub struct LineArgs {
     /// short-step mileages on tight curves at ≈ 20× the cost).
     #[arg(long)]
     pub update_tolerance_mm: Option<f64>,
+    /// Reuse a section kind's wear loads in later steps while no wheel profile has moved
+    /// by more than this since they were computed, mm along the profile normal (default
+    /// 0.02, or the scenario's `sweep.reuse_tolerance_mm`; 0 computes every load every
+    /// step; 0.1, the published value, halves a curvy line's section runs).
+    #[arg(long)]
+    pub reuse_tolerance_mm: Option<f64>,
     /// Threads for the section runs of one wear update (default: every core this
     /// process may use). The results are bit for bit the same for any count.
     #[arg(long)]
@@ -97,6 +103,12 @@ pub fn load(source: &LineArgs, line_mode: bool) -> Result<(Study, Option<Scenari
             bail!("--update-tolerance-mm must be ≥ 0 mm (0: no error control), got {tol}");
         }
         study.mileage.update_tolerance_mm = tol;
+    }
+    if let Some(tol) = source.reuse_tolerance_mm {
+        if !(tol.is_finite() && tol >= 0.0) {
+            bail!("--reuse-tolerance-mm must be ≥ 0 mm (0: no reuse), got {tol}");
+        }
+        study.mileage.reuse_tolerance_mm = tol;
     }
     study.threads = match source.threads {
         Some(0) => bail!("--threads must be ≥ 1"),

@@ -78,6 +78,70 @@ fn simulate_line_json_reports_an_interpolated_mileage_and_its_governing_conditio
     assert!(out.join("step_0000.csv").exists());
 }
 
+#[test]
+fn load_reuse_is_set_in_the_scenario_and_overridden_on_the_command_line() {
+    // The paper scenario's fast line 3 (mostly straight: tread wear only, the profiles
+    // move by hundredths of a millimetre per 500 km step), capped at 5000 km: with the
+    // published 0.1 mm from the scenario file the first step's loads serve the whole
+    // run (measured: 6 section runs, 54 loads reused); the flag's 0 is the naive loop,
+    // every load computed every step.
+    let dir = scratch_dir("simulate_reuse");
+    let scenario = dir.join("reuse.toml");
+    let toml = include_str!("../../shared/scenarios/paper.toml");
+    let edited = toml
+        .replacen(
+            "# reuse_tolerance_mm = 0.1 ",
+            "reuse_tolerance_mm = 0.1 ",
+            1,
+        )
+        .replacen(
+            "distance_cap_km = 2000000.0 ",
+            "distance_cap_km = 5000.0 ",
+            1,
+        )
+        .replacen("snapshot_km = [12000.0] ", "snapshot_km = [2000.0] ", 1);
+    assert!(edited.contains("\nreuse_tolerance_mm = 0.1 ") && edited.contains("= 5000.0 "));
+    assert!(edited.contains("= [2000.0] "));
+    std::fs::write(&scenario, edited).expect("write the scenario");
+    let run = |extra: &[&str]| {
+        let mut args = vec![
+            "simulate",
+            "--line",
+            "--scenario",
+            scenario.to_str().expect("utf-8 path"),
+            "--line-name",
+            "3",
+            "--step-km",
+            "500",
+            "--json",
+        ];
+        args.extend_from_slice(extra);
+        let (ok, stdout, stderr) = run_wheelwear(&args);
+        assert!(ok, "stderr: {stderr}");
+        let v: serde_json::Value = serde_json::from_str(stdout.trim()).expect("JSON output");
+        let reused: u64 = v["per_step"]
+            .as_array()
+            .expect("per_step")
+            .iter()
+            .map(|s| s["loads_reused"].as_u64().expect("loads_reused"))
+            .sum();
+        let runs = v["cost"]["section_runs"].as_u64().expect("section_runs");
+        assert_eq!(v["capped"], true, "{v}");
+        assert_eq!(v["steps"], 10, "{v}");
+        (reused, runs)
+    };
+    let (reused, runs) = run(&[]);
+    let (naive_reused, naive_runs) = run(&["--reuse-tolerance-mm", "0"]);
+    assert_eq!(naive_reused, 0);
+    // 10 steps × 6 section kinds (straight and R 3000 m both hands, two directions).
+    assert!(naive_runs >= 50, "{naive_runs} runs");
+    assert!(
+        reused > naive_runs / 2,
+        "{reused} of {naive_runs} loads reused"
+    );
+    assert_eq!(runs + reused, naive_runs);
+}
+
 /// `simulate` with `args` fails with one error line that contains every `part`.
 fn assert_one_line_error(args: &[&str], parts: &[&str]) {
     let (ok, _, stderr) = run_wheelwear(args);
@@ -125,6 +189,14 @@ fn a_realization_on_two_section_threads_prints_the_same_result_as_on_one() {
     assert!(one["mileage_km"].as_f64().is_some(), "{one}");
     assert!(one["cost"]["section_runs"].as_u64().unwrap() > 20, "{one}");
     assert_eq!(one, two);
+}
+
+#[test]
+fn simulate_rejects_a_negative_reuse_tolerance_with_one_line() {
+    assert_one_line_error(
+        &["simulate", "--line", "--reuse-tolerance-mm=-0.1"],
+        &["--reuse-tolerance-mm", "-0.1"],
+    );
 }
 
 #[test]

@@ -72,6 +72,7 @@ impl Study {
             step_km: s.sweep.wear_step_km,
             max_update_depth_mm: s.sweep.max_update_depth_mm,
             update_tolerance_mm: s.sweep.update_tolerance_mm,
+            reuse_tolerance_mm: s.sweep.reuse_tolerance_mm,
             distance_cap_km: s.sweep.distance_cap_km,
             snapshot_km: s.sweep.snapshot_km.clone(),
             limits: s.limits,

@@ -64,6 +64,15 @@ pub struct SweepSpec {
     /// 0 (default, the paper): off.
     #[serde(default, skip_serializing_if = "is_zero")]
     pub update_tolerance_mm: f64,
+    /// A section kind's wear loads are reused in later steps while no wheel profile has
+    /// moved by more than this since they were computed, mm along the profile normal
+    /// (default 0.02 mm, see `MileageSettings::reuse_tolerance_mm`; 0: every step
+    /// computes every load, the naive loop).
+    #[serde(
+        default = "default_reuse_tolerance_mm",
+        skip_serializing_if = "is_default_reuse_tolerance"
+    )]
+    pub reuse_tolerance_mm: f64,
     /// Safety cap on a realization's distance, km (issue 4: 2 000 000 km).
     #[serde(default = "default_distance_cap_km")]
     pub distance_cap_km: f64,
@@ -94,6 +103,13 @@ pub struct SweepSpec {
 // Absent and 0 are the same scenario (and hash) for files written before the key.
 fn is_zero(x: &f64) -> bool {
     *x == 0.0
+}
+fn default_reuse_tolerance_mm() -> f64 {
+    crate::mileage::MileageSettings::default().reuse_tolerance_mm
+}
+// Absent and the default are the same scenario (and hash).
+fn is_default_reuse_tolerance(x: &f64) -> bool {
+    *x == default_reuse_tolerance_mm()
 }
 fn default_wear_step_km() -> f64 {
     1500.0
@@ -131,6 +147,7 @@ impl Default for SweepSpec {
             wear_step_km: default_wear_step_km(),
             max_update_depth_mm: 0.0,
             update_tolerance_mm: 0.0,
+            reuse_tolerance_mm: default_reuse_tolerance_mm(),
             distance_cap_km: default_distance_cap_km(),
             seeds: default_seeds(),
             first_seed: 0,
@@ -172,6 +189,11 @@ impl SweepSpec {
                 "sweep.update_tolerance_mm",
                 self.update_tolerance_mm,
                 "the wear-depth error tolerance per update (0: no error control)",
+            ),
+            (
+                "sweep.reuse_tolerance_mm",
+                self.reuse_tolerance_mm,
+                "the profile change below which wear loads are reused (0: never)",
             ),
         ] {
             if !value.is_finite() {

@@ -537,6 +537,42 @@ fn an_update_error_tolerance_is_read_and_a_negative_one_rejected() {
 }
 
 #[test]
+fn a_load_reuse_tolerance_is_read_and_a_negative_one_rejected() {
+    let line = "# reuse_tolerance_mm = 0.1 ";
+    let s =
+        Scenario::from_toml_str(&edited(line, "reuse_tolerance_mm = 0.1 "), "paper.toml").unwrap();
+    let study = crate::mileage::study::Study::from_scenario(&s).unwrap();
+    assert_eq!(study.mileage.reuse_tolerance_mm, 0.1);
+    assert_ne!(s.hash_hex().unwrap(), Scenario::paper().hash_hex().unwrap());
+    // Absent is the library's default, and writing the default is the same scenario.
+    let default = crate::mileage::MileageSettings::default().reuse_tolerance_mm;
+    assert_eq!(Scenario::paper().sweep.reuse_tolerance_mm, default);
+    let same = Scenario::from_toml_str(
+        &edited(line, &format!("reuse_tolerance_mm = {default} ")),
+        "paper.toml",
+    )
+    .unwrap();
+    assert_eq!(
+        same.hash_hex().unwrap(),
+        Scenario::paper().hash_hex().unwrap()
+    );
+    // 0 is the naive loop, allowed.
+    let naive =
+        Scenario::from_toml_str(&edited(line, "reuse_tolerance_mm = 0.0 "), "paper.toml").unwrap();
+    assert_eq!(
+        crate::mileage::study::Study::from_scenario(&naive)
+            .unwrap()
+            .mileage
+            .reuse_tolerance_mm,
+        0.0
+    );
+    let e = error_of(&edited(line, "reuse_tolerance_mm = -0.05 "));
+    assert_names(&e, &["sweep.reuse_tolerance_mm", "-0.05", "negative"]);
+    let e = error_of(&edited(line, "reuse_tolerance_mm = nan "));
+    assert_names(&e, &["sweep.reuse_tolerance_mm", "NaN"]);
+}
+
+#[test]
 fn a_jacobian_reuse_time_is_read_and_a_negative_one_rejected() {
     let s = Scenario::from_toml_str(
         &format!("{PAPER_TOML}\n[dynamics]\njacobian_refresh_s = 0.0\n"),
