@@ -151,6 +151,7 @@ pub fn inputs_from_sweep(dir: &Path) -> Result<ReportInputs, ReportError> {
     if let Ok(s) = &scenario {
         scenario_table.push(("wear step ΔS, km".into(), s.sweep.wear_step_km.to_string()));
         scenario_table.push(("profile updates".into(), updates_label(&s.sweep)));
+        scenario_table.push(("section loads reused".into(), reuse_label(&s.sweep)));
         scenario_table.push((
             "states of the operation process".into(),
             s.operation.states.len().to_string(),
@@ -267,6 +268,18 @@ fn updates_label(sweep: &crate::scenario::SweepSpec) -> String {
         )
     } else {
         "one per step (the paper's plain loop)".into()
+    }
+}
+
+/// When the sweep's realizations reuse a section kind's wear loads from an earlier step.
+fn reuse_label(sweep: &crate::scenario::SweepSpec) -> String {
+    let tol = sweep.reuse_tolerance_mm;
+    if tol == 0.0 {
+        "never: every load computed in every step".into()
+    } else if sweep.update_tolerance_mm > 0.0 || sweep.max_update_depth_mm > 0.0 {
+        "never: every update computes its loads on its own profiles".into()
+    } else {
+        format!("while no profile has moved more than {tol} mm since they were computed")
     }
 }
 
@@ -457,6 +470,14 @@ mod tests {
             updates_label(&plain),
             "one per step (the paper's plain loop)"
         );
+        assert!(
+            reuse_label(&plain).contains("0.02 mm"),
+            "{}",
+            reuse_label(&plain)
+        );
+        let mut naive = plain.clone();
+        naive.reuse_tolerance_mm = 0.0;
+        assert!(reuse_label(&naive).starts_with("never"));
         let mut bounded = plain.clone();
         bounded.max_update_depth_mm = 0.4;
         let n = coarse_updates_note(&bounded).expect("0.4 mm is coarse");
@@ -464,6 +485,7 @@ mod tests {
         bounded.max_update_depth_mm = 0.01;
         assert_eq!(coarse_updates_note(&bounded), None);
         assert!(updates_label(&bounded).contains("0.01 mm"));
+        assert!(reuse_label(&bounded).starts_with("never"));
         let mut controlled = plain.clone();
         controlled.update_tolerance_mm = 0.01;
         assert_eq!(coarse_updates_note(&controlled), None);
