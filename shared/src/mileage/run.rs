@@ -72,9 +72,11 @@ pub struct MileageSettings {
     /// an R 400 m line against the naive loop; with the conformal cut 24 pairs of runs
     /// there differ by +0.45 ± 1.37 % (mean ± standard error,
     /// `reusing_wear_loads_moves_the_mileage_by_less_than_2_percent`; one pair alone
-    /// scatters by up to ±15 %). The default stays 0.02 mm, where loads are reused only
-    /// while a step moves the profiles less than that (gentle lines, tread-only wear),
-    /// until the built-in line is measured in pairs too. Plain updates only:
+    /// scatters by up to ±15 %); on the built-in regional line 12 pairs differ by
+    /// +0.6 ± 2.7 % with 46 % fewer section runs (one pair scatters by sd 9.4 %, so 12
+    /// cannot prove 2 %). The default stays 0.02 mm, where loads are reused only while a
+    /// step moves the profiles less than that (gentle lines, tread-only wear); scenarios
+    /// set it as `sweep.reuse_tolerance_mm`. Plain updates only:
     /// under `max_update_depth_mm` or `update_tolerance_mm` every update computes its
     /// loads on its own profiles (the error control's end loads are the next update's
     /// start loads), since a load held over several short updates is a coarse update
