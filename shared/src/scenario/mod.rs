@@ -454,6 +454,36 @@ impl Scenario {
     /// at their defaults included (`scenario show --full`).
     pub fn to_full_toml_string(&self) -> Result<String, ScenarioError> {
         let mut text = self.to_toml_string()?;
+        // The update and reuse knobs of [sweep] are left out of the canonical form at
+        // their defaults (old sweep directories keep their hash); a user reading the
+        // full form should still see them.
+        let sweep = &self.sweep;
+        let defaults = SweepSpec::default();
+        let mut numerics = String::new();
+        for (key, value, default) in [
+            (
+                "max_update_depth_mm",
+                sweep.max_update_depth_mm,
+                defaults.max_update_depth_mm,
+            ),
+            (
+                "update_tolerance_mm",
+                sweep.update_tolerance_mm,
+                defaults.update_tolerance_mm,
+            ),
+            (
+                "reuse_tolerance_mm",
+                sweep.reuse_tolerance_mm,
+                defaults.reuse_tolerance_mm,
+            ),
+        ] {
+            if value == default {
+                numerics.push_str(&format!("{key} = {value:?}\n"));
+            }
+        }
+        if let Some(at) = text.find("[sweep]\n") {
+            text.insert_str(at + "[sweep]\n".len(), &numerics);
+        }
         let serialize = |t: Result<String, toml::ser::Error>| {
             t.map_err(|e| ScenarioError::Serialize {
                 origin: self.derived.origin.clone(),

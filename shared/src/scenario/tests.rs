@@ -556,6 +556,24 @@ fn a_load_reuse_tolerance_is_read_and_a_negative_one_rejected() {
         same.hash_hex().unwrap(),
         Scenario::paper().hash_hex().unwrap()
     );
+    // `scenario show --full` prints it (and the update knobs) at the defaults too.
+    let full = Scenario::paper().to_full_toml_string().unwrap();
+    for key in [
+        "\nreuse_tolerance_mm = 0.02\n",
+        "\nmax_update_depth_mm = 0.0\n",
+        "\nupdate_tolerance_mm = 0.0\n",
+    ] {
+        assert!(full.contains(key), "{key} missing from {full}");
+    }
+    assert_eq!(
+        Scenario::from_toml_str(&full, "full.toml")
+            .unwrap()
+            .hash_hex()
+            .unwrap(),
+        Scenario::paper().hash_hex().unwrap()
+    );
+    let own = s.to_full_toml_string().unwrap();
+    assert_eq!(own.matches("reuse_tolerance_mm").count(), 1, "{own}");
     // 0 is the naive loop, allowed.
     let naive =
         Scenario::from_toml_str(&edited(line, "reuse_tolerance_mm = 0.0 "), "paper.toml").unwrap();
