@@ -73,9 +73,9 @@ fn an_invalid_scenario_fails_the_check_with_one_line_naming_file_and_key() {
     let cases = [
         (
             "smoothing",
-            "spline_length_mm = 2.0 ",
-            "spline_length_mm = -2.0 ",
-            "-2",
+            "spline_length_mm = 4.0 ",
+            "spline_length_mm = -4.0 ",
+            "-4",
         ),
         (
             "contact",

@@ -463,22 +463,15 @@ mod tests {
     }
 
     #[test]
-    #[ignore = "fails: on the curvy line (40 % R 400 m, default coefficients, naive loop, seed \
-                3) the mean μ of ΔS = 1450 / 1500 / 1550 km is 50 026 km, of 725 / 750 / 775 \
-                km 54 437 km (−8.1 %; all qR; measured 2026-12-17): a coarse update lets the \
-                leading wheelset's flange contact chatter between ≈ 35 % and ≈ 97 % of the \
-                curve from step to step where short steps settle near 50 %, which wears the \
-                flank faster (issue 4); ~30 s on 2 cores as written"]
     fn halving_the_step_moves_the_mileage_by_less_than_3_percent() {
-        // The curvy line at the default coefficients (~33 and ~70 steps), naive loop in
-        // all runs (load reuse perturbs μ on its own, see the reuse test), so only ΔS
-        // differs. One run's μ is not a smooth function of ΔS: at 1500 km steps a ±3 %
-        // change of ΔS moves it by up to ±8 % (seed 3: 47 902 / 49 965 / 52 213 km at
-        // 1450 / 1500 / 1550 km; before the flange search's rounding-level change of
-        // 2026-12-17 51 432 / 44 691 / 52 197 km), as the flange contact of the leading
-        // wheelset flips between two regimes with the profile. So each step length is
-        // the mean of three neighbours ±1/30 apart, which averages that scatter without
-        // moving the step length the test is about.
+        // The curvy line at the default coefficients, naive loop in all runs (load reuse
+        // perturbs μ on its own, see the reuse test), so only ΔS differs. Each step
+        // length is the mean of three neighbours ±1/30 apart, which averages the scatter
+        // of single runs without moving the step length the test is about: with the
+        // 2 mm spline of earlier builds a ±3 % change of ΔS moved one run by up to ±8 %
+        // and halving it lengthened the mean by 6–9 % (seed 3: 50 026 → 54 437 km); with
+        // the 4 mm default (measured 2026-12-17, seed 3) 84 389 / 84 379 / 82 385 km
+        // against 84 634 / 84 443 / 85 932 km, +1.5 %. ~50 s on 2 cores.
         let mut base = Study::default();
         base.mileage.reuse_tolerance_mm = 0.0;
         let s = base.vehicle_stiffness_mn_per_m();
@@ -505,9 +498,8 @@ mod tests {
         // the update lengths follow the wear, not ΔS, so halving ΔS may only move μ by
         // the control's own error. With pure Hertz ellipses: 211 468 km at 1500 and
         // 208 832 km at 750 (seed 1, both hollow, ≈ 1 000 updates, ≈ 4 min each); with
-        // the conformal contact cut both end at qR; the plain loop's
-        // mean over three neighbouring step lengths moves by +8.8 % (the ignored test
-        // above, seed 3).
+        // the conformal contact cut and the 2 mm spline both ended at qR while the plain
+        // loop's mean over three neighbouring step lengths moved by +8.8 % (seed 3).
         let mut a = Study::default();
         a.mileage.reuse_tolerance_mm = 0.0;
         a.mileage.update_tolerance_mm = 0.01;
@@ -526,9 +518,18 @@ mod tests {
             (ma - mb).abs() < 0.03 * mb,
             "ΔS 1500: {ma} km, 750: {mb} km"
         );
-        // The control ends where short plain steps end too: the flange sharpens (qR).
-        assert_eq!(ra.governing, Some(Condition::Qr));
-        assert_eq!(rb.governing, Some(Condition::Qr));
+        // Both end on the same flange condition: flange thickness with the 4 mm spline
+        // (85 713 / 85 852 km in ≈ 500 updates, measured 2026-12-17; the plain loop's
+        // mean about 1500 km is 83 718 km with seed 3), qR with the 2 mm one.
+        assert_eq!(ra.governing, rb.governing);
+        assert!(
+            matches!(
+                ra.governing,
+                Some(Condition::FlangeThickness | Condition::Qr)
+            ),
+            "{:?}",
+            ra.governing
+        );
     }
 
     #[test]

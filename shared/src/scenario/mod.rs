@@ -84,6 +84,13 @@ fn rejected(key: String, e: &dyn std::fmt::Display) -> Invalid {
     )
 }
 
+/// Revision of the defaults that the canonical form leaves out (tables such as
+/// `[smoothing]` and `[contact]` are omitted at their defaults, so a changed default
+/// changes samples without changing the text): raised with every such change. 1 is
+/// every build before 2026-12-17's smoothing length of 4 mm (its hashes are kept as
+/// they were); 2 is that length.
+pub const MODEL_REVISION: u32 = 2;
+
 fn is_default_smoothing(s: &SmoothingSettings) -> bool {
     *s == SmoothingSettings::default()
 }
@@ -509,13 +516,19 @@ impl Scenario {
 
     /// Like [`Self::hash_hex`] but blind to `sweep.grid` and `sweep.seeds`: two
     /// scenarios with the same physics hash give the same sample for the same
-    /// stiffness and seed, so a sweep may be extended with more seeds or points.
+    /// stiffness and seed, so a sweep may be extended with more seeds or points. It
+    /// also carries [`MODEL_REVISION`], so a sweep directory of a build whose defaults
+    /// gave other samples is refused instead of mixed.
     pub fn physics_hash_hex(&self) -> Result<String, ScenarioError> {
         let mut s = self.clone();
         let d = SweepSpec::default();
         s.sweep.grid = d.grid;
         s.sweep.seeds = d.seeds;
-        s.hash_hex()
+        let mut text = s.to_toml_string()?;
+        if MODEL_REVISION > 1 {
+            text.push_str(&format!("\n# model revision {MODEL_REVISION}\n"));
+        }
+        Ok(hash::fnv1a64_hex(text.as_bytes()))
     }
 }
 

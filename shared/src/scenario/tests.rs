@@ -125,6 +125,15 @@ fn any_change_of_content_changes_the_hash_but_seeds_leave_the_physics_hash() {
         changed.physics_hash_hex().unwrap(),
         s.physics_hash_hex().unwrap()
     );
+    // The physics hash carries the model revision: the same text read by a build with
+    // other defaults (revision 1 hashed the bare canonical form) is another physics.
+    const { assert!(super::MODEL_REVISION >= 2) };
+    assert_ne!(s.physics_hash_hex().unwrap(), {
+        let mut bare = s.clone();
+        bare.sweep.grid = super::SweepSpec::default().grid;
+        bare.sweep.seeds = super::SweepSpec::default().seeds;
+        bare.hash_hex().unwrap()
+    });
 }
 
 #[test]
@@ -624,9 +633,9 @@ fn a_smoothing_table_is_read_and_checked_and_left_out_of_the_hash_at_its_default
     let back = Scenario::from_toml_str(&wide.to_toml_string().unwrap(), "c").unwrap();
     assert_eq!(back.smoothing, wide.smoothing);
     // Written out at its defaults it is the scenario of before the table existed: the
-    // canonical form has no [smoothing], so old sweep directories keep their hash.
+    // canonical form has no [smoothing].
     let defaults = Scenario::from_toml_str(
-        &format!("{PAPER_TOML}\n[smoothing]\nspline_length_mm = 2.0\nmax_rounds = 8\n"),
+        &format!("{PAPER_TOML}\n[smoothing]\nspline_length_mm = 4.0\nmax_rounds = 8\n"),
         "paper.toml",
     )
     .unwrap();
@@ -635,7 +644,7 @@ fn a_smoothing_table_is_read_and_checked_and_left_out_of_the_hash_at_its_default
     // `scenario show --full` still prints it, and reads back to the same scenario.
     let full = paper.to_full_toml_string().unwrap();
     assert!(
-        full.contains("\n[smoothing]\nspline_length_mm = 2.0\n"),
+        full.contains("\n[smoothing]\nspline_length_mm = 4.0\n"),
         "{full}"
     );
     let full_back = Scenario::from_toml_str(&full, "full.toml").unwrap();

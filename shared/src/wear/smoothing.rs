@@ -33,10 +33,17 @@ use serde::{Deserialize, Serialize};
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SmoothingSettings {
-    /// Length scale L of the C2 smoothing spline, mm (default 2 mm: about the smallest
-    /// contact-patch half-width, so the spline removes grid noise but not the shape of a
-    /// wear band). The spline's penalty weight is λ = L⁴/Δy; larger L flattens the wear
-    /// distribution more, 0 turns the spline off.
+    /// Length scale L of the C2 smoothing spline, mm (default 4 mm). The spline's
+    /// penalty weight is λ = L⁴/Δy; larger L flattens the wear distribution more, 0
+    /// turns the spline off. The paper has the smoothing "balance the errors caused by
+    /// the discretization" (section 2.4) without a length; 4 mm is the shortest that does
+    /// so at its 1500 km steps: at 2 mm a step's flank wear band stays as narrow as the
+    /// contact that wore it, deepens in one go where short steps would let the contact
+    /// move on, and halving the step moved μ by 6–9 % (single runs scattering ±8 % as the
+    /// flange contact flipped between regimes); at 3 mm still by +23 % on the paper
+    /// study's regional line; at 4 mm by +1.5 % on the curvy test line, and 1500 km steps
+    /// land within 1.5 % of 0.1 mm updates (issue 4). The cut-off wavelength 2πL ≈ 25 mm
+    /// is about twice a tread contact's width.
     pub spline_length_mm: f64,
     /// Most smoothing rounds (arc push + spline + check) per wheel and step (default 8).
     /// More rounds rarely change anything; the result reports when the bound was hit.
@@ -53,7 +60,7 @@ pub struct SmoothingSettings {
 impl Default for SmoothingSettings {
     fn default() -> Self {
         Self {
-            spline_length_mm: 2.0,
+            spline_length_mm: 4.0,
             max_rounds: 8,
             max_push_sweeps: 500,
             curvature_tolerance_per_mm: 1e-3,
@@ -587,10 +594,13 @@ mod tests {
     #[test]
     fn a_smooth_wide_wear_band_is_left_essentially_unchanged() {
         let z = tread(121);
-        // Smooth band: 12 mm half-width, 20 µm deep, valley curvature ≤ 7e-4/mm < 1/300.
+        // Smooth band: half-width six spline lengths (24 mm at the default 4 mm), 20 µm
+        // deep, valley curvature ≤ 2e-4/mm < 1/300.
+        let half_width_mm = 6.0 * SmoothingSettings::default().spline_length_mm;
+        assert!(half_width_mm < 55.0, "the band must fit the 121 mm grid");
         let depth: Vec<f64> = (0..121)
             .map(|i| {
-                let u = (i as f64 - 60.0) / 12.0;
+                let u = (i as f64 - 60.0) / half_width_mm;
                 if u.abs() < 1.0 {
                     0.02 * (0.5 * std::f64::consts::PI * u).cos().powi(2)
                 } else {
