@@ -69,12 +69,12 @@ pub struct MileageSettings {
     /// 0 recomputes every step, the naive loop. Published loops hold the wear
     /// distribution fixed over ~0.1 mm of wear depth (Jendel, Wear 253 (2002) 89–99;
     /// physics.md §8); with pure Hertz ellipses that lag shortened one run's μ by 54 % on
-    /// an R 400 m line against the naive loop; with the conformal cut 24 pairs of runs
-    /// there differ by +0.45 ± 1.37 % (mean ± standard error,
-    /// `reusing_wear_loads_moves_the_mileage_by_less_than_2_percent`; one pair alone
-    /// scatters by up to ±15 %); on the built-in regional line 12 pairs differ by
-    /// +0.6 ± 2.7 % with 46 % fewer section runs (one pair scatters by sd 9.4 %, so 12
-    /// cannot prove 2 %). The default stays 0.02 mm, where loads are reused only while a
+    /// an R 400 m line against the naive loop; with the conformal cut and the 4 mm
+    /// smoothing spline 24 pairs of runs there differ by −0.50 ± 0.18 % (mean ±
+    /// standard error, `reusing_wear_loads_moves_the_mileage_by_less_than_2_percent`;
+    /// single pairs −1.9 … +2.0 %) with half the section runs, and on the built-in
+    /// regional line six pairs by +0.26 ± 0.73 % (with the 2 mm spline +0.45 ± 1.37 %
+    /// and, regional, 12 pairs +0.6 ± 2.7 %). The default stays 0.02 mm, where loads are reused only while a
     /// step moves the profiles less than that (gentle lines, tread-only wear); scenarios
     /// set it as `sweep.reuse_tolerance_mm`. Plain updates only:
     /// under `max_update_depth_mm` or `update_tolerance_mm` every update computes its

@@ -596,12 +596,12 @@ mod tests {
         // line of one R 400 m curve (two loads per step: both hands) in steps of ~200
         // km, which move the flanks ~0.05 mm each at the default coefficients, reusing
         // at the published 0.1 mm (Jendel 2002; five times the default) against the
-        // naive loop (tolerance 0: every load recomputed every step). One pair of runs
-        // cannot decide 2 %: a run's μ moves by up to ±8 % under any small change
-        // (README, "One run's mileage"; seed 3 at 200 km alone: +11.5 %). So 24 pairs,
-        // seeds 1–8 × steps 190 / 200 / 210 km; measured 2026-12-17: mean +0.45 %,
-        // standard error 1.37 % (single pairs −15.5 … +12.6 %), half the section runs.
-        // ~160 s on 2 cores. The built-in line's comparison (150 steps, minutes) is
+        // naive loop (tolerance 0: every load recomputed every step). 24 pairs, seeds
+        // 1–8 × steps 190 / 200 / 210 km, because with the 2 mm spline of earlier builds
+        // a run's μ moved by up to ±8 % under any small change (then: mean +0.45 %,
+        // standard error 1.37 %, single pairs −15.5 … +12.6 %). With the 4 mm spline
+        // (measured 2026-12-17): mean −0.50 %, standard error 0.18 %, single pairs
+        // −1.9 … +2.0 %, 4 230 section runs instead of 8 282. ~5 min on 2 cores. The built-in line's comparison (150 steps, minutes) is
         // `WHEELWEAR_BENCH_NAIVE=1 cargo bench --bench mileage`.
         let line = [curve(1000.0, 400.0, CurveDirection::Right)];
         let mut naive = Study::default();
