@@ -305,8 +305,9 @@ impl MileageResult {
         (depth > COARSE_UPDATE_DEPTH_MM).then(|| {
             format!(
                 "profile updates wore up to {depth:.3} mm along the normal in one go \
-                 (step {step}); above {COARSE_UPDATE_DEPTH_MM} mm the mileage comes out \
-                 short of its converged value (2–5× on the paper study): check it with \
+                 (step {step}); above {COARSE_UPDATE_DEPTH_MM} mm the mileage can come \
+                 out short of its converged value (≈ 14 % against 0.1 mm updates on the \
+                 paper study's seed 1, 2–5× with a 2 mm smoothing spline): check it with \
                  --update-tolerance-mm 0.01 or --max-update-depth-mm 0.01"
             )
         })
