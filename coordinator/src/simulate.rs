@@ -92,23 +92,33 @@ pub fn load(source: &LineArgs, line_mode: bool) -> Result<(Study, Option<Scenari
         }
         study.mileage.step_km = step;
     }
-    if let Some(depth) = source.max_update_depth_mm {
-        if !(depth.is_finite() && depth >= 0.0) {
-            bail!("--max-update-depth-mm must be ≥ 0 mm (0: no bound), got {depth}");
+    let m = &mut study.mileage;
+    for (value, flag, off, target) in [
+        (
+            source.max_update_depth_mm,
+            "--max-update-depth-mm",
+            "no bound",
+            &mut m.max_update_depth_mm,
+        ),
+        (
+            source.update_tolerance_mm,
+            "--update-tolerance-mm",
+            "no error control",
+            &mut m.update_tolerance_mm,
+        ),
+        (
+            source.reuse_tolerance_mm,
+            "--reuse-tolerance-mm",
+            "no reuse",
+            &mut m.reuse_tolerance_mm,
+        ),
+    ] {
+        if let Some(mm) = value {
+            if !(mm.is_finite() && mm >= 0.0) {
+                bail!("{flag} must be ≥ 0 mm (0: {off}), got {mm}");
+            }
+            *target = mm;
         }
-        study.mileage.max_update_depth_mm = depth;
-    }
-    if let Some(tol) = source.update_tolerance_mm {
-        if !(tol.is_finite() && tol >= 0.0) {
-            bail!("--update-tolerance-mm must be ≥ 0 mm (0: no error control), got {tol}");
-        }
-        study.mileage.update_tolerance_mm = tol;
-    }
-    if let Some(tol) = source.reuse_tolerance_mm {
-        if !(tol.is_finite() && tol >= 0.0) {
-            bail!("--reuse-tolerance-mm must be ≥ 0 mm (0: no reuse), got {tol}");
-        }
-        study.mileage.reuse_tolerance_mm = tol;
     }
     study.threads = match source.threads {
         Some(0) => bail!("--threads must be ≥ 1"),

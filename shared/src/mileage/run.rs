@@ -74,9 +74,10 @@ pub struct MileageSettings {
     /// standard error, `reusing_wear_loads_moves_the_mileage_by_less_than_2_percent`;
     /// single pairs −1.9 … +2.0 %) with half the section runs, and on the built-in
     /// regional line six pairs by +0.26 ± 0.73 % (with the 2 mm spline +0.45 ± 1.37 %
-    /// and, regional, 12 pairs +0.6 ± 2.7 %). The default stays 0.02 mm, where loads are reused only while a
-    /// step moves the profiles less than that (gentle lines, tread-only wear); scenarios
-    /// set it as `sweep.reuse_tolerance_mm`. Plain updates only:
+    /// and, regional, 12 pairs +0.6 ± 2.7 %). The default stays 0.02 mm, where loads
+    /// are reused only while a step moves the profiles less than that (gentle lines,
+    /// tread-only wear); scenarios set it as `sweep.reuse_tolerance_mm`. Plain updates
+    /// only:
     /// under `max_update_depth_mm` or `update_tolerance_mm` every update computes its
     /// loads on its own profiles (the error control's end loads are the next update's
     /// start loads), since a load held over several short updates is a coarse update

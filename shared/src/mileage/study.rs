@@ -601,7 +601,8 @@ mod tests {
         // a run's μ moved by up to ±8 % under any small change (then: mean +0.45 %,
         // standard error 1.37 %, single pairs −15.5 … +12.6 %). With the 4 mm spline
         // (measured 2026-12-17): mean −0.50 %, standard error 0.18 %, single pairs
-        // −1.9 … +2.0 %, 4 230 section runs instead of 8 282. ~5 min on 2 cores. The built-in line's comparison (150 steps, minutes) is
+        // −1.9 … +2.0 %, 4 230 section runs instead of 8 282. ~5 min on 2 cores. The
+        // built-in line's comparison (150 steps, minutes) is
         // `WHEELWEAR_BENCH_NAIVE=1 cargo bench --bench mileage`.
         let line = [curve(1000.0, 400.0, CurveDirection::Right)];
         let mut naive = Study::default();

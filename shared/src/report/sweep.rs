@@ -299,11 +299,11 @@ fn coarse_updates_note(sweep: &crate::scenario::SweepSpec) -> Option<String> {
     };
     Some(format!(
         "Numerics: the realizations wore their profiles in {how}, without error control. \
-         Updates deeper than {COARSE_UPDATE_DEPTH_MM} mm along the profile normal can leave \
-         μ short of the value that shorter updates converge to: by ≈ 14 % on the paper \
-         study (seed 1, against 0.1 mm updates) with the default 4 mm smoothing spline, \
-         by a third or more with 2 mm (README, \"Smoothing length\" and \"Step size matters on tight \
-         curves\"). Before reading an \
+         Updates deeper than {COARSE_UPDATE_DEPTH_MM} mm along the profile normal can \
+         leave μ short of the value that shorter updates converge to: by ≈ 14 % on the \
+         paper study (seed 1, against 0.1 mm updates) with the default 4 mm smoothing \
+         spline, by a third or more with 2 mm (README, \"Smoothing length\" and \"Step \
+         size matters on tight curves\"). Before reading an \
          optimum off these maps, check it with sweep.update_tolerance_mm = 0.01 or \
          sweep.max_update_depth_mm = 0.01, or a shorter sweep.wear_step_km."
     ))

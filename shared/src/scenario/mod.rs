@@ -87,8 +87,8 @@ fn rejected(key: String, e: &dyn std::fmt::Display) -> Invalid {
 /// Revision of the defaults that the canonical form leaves out (tables such as
 /// `[smoothing]` and `[contact]` are omitted at their defaults, so a changed default
 /// changes samples without changing the text): raised with every such change. 1 is
-/// every build before 2026-12-17's smoothing length of 4 mm (its hashes are kept as
-/// they were); 2 is that length.
+/// every build before 2026-12-17's smoothing length of 4 mm (their physics hash was
+/// the bare canonical form); 2 is that length.
 pub const MODEL_REVISION: u32 = 2;
 
 fn is_default_smoothing(s: &SmoothingSettings) -> bool {
@@ -524,10 +524,7 @@ impl Scenario {
         let d = SweepSpec::default();
         s.sweep.grid = d.grid;
         s.sweep.seeds = d.seeds;
-        let mut text = s.to_toml_string()?;
-        if MODEL_REVISION > 1 {
-            text.push_str(&format!("\n# model revision {MODEL_REVISION}\n"));
-        }
+        let text = s.to_toml_string()? + &format!("\n# model revision {MODEL_REVISION}\n");
         Ok(hash::fnv1a64_hex(text.as_bytes()))
     }
 }
