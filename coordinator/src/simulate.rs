@@ -37,8 +37,8 @@ pub struct LineArgs {
     pub update_tolerance_mm: Option<f64>,
     /// Reuse a section kind's wear loads in later steps while no wheel profile has moved
     /// by more than this since they were computed, mm along the profile normal (default
-    /// 0.02, or the scenario's `sweep.reuse_tolerance_mm`; 0 computes every load every
-    /// step; 0.1, the published value, halves a curvy line's section runs).
+    /// 0.1, the published value, or the scenario's `sweep.reuse_tolerance_mm`; 0
+    /// computes every load every step, at twice the section runs on a curvy line).
     #[arg(long)]
     pub reuse_tolerance_mm: Option<f64>,
     /// Threads for the section runs of one wear update (default: every core this

@@ -79,31 +79,35 @@ fn simulate_line_json_reports_an_interpolated_mileage_and_its_governing_conditio
 }
 
 #[test]
-fn load_reuse_is_set_in_the_scenario_and_overridden_on_the_command_line() {
+fn load_reuse_is_on_by_default_set_in_the_scenario_and_overridden_on_the_command_line() {
     // The paper scenario's fast line 3 (mostly straight: tread wear only, the profiles
-    // move by hundredths of a millimetre per 500 km step), capped at 5000 km: with the
-    // published 0.1 mm from the scenario file the first step's loads serve the whole
-    // run (measured: 6 section runs, 54 loads reused); the flag's 0 is the naive loop,
-    // every load computed every step.
+    // move by hundredths of a millimetre per 500 km step), capped at 5000 km: at the
+    // default 0.1 mm the first step's loads serve the whole run (measured: 6 section
+    // runs, 54 loads reused); the scenario's 0 is the naive loop, every load computed
+    // every step, and the flag's 0.1 overrides the file.
     let dir = scratch_dir("simulate_reuse");
-    let scenario = dir.join("reuse.toml");
     let toml = include_str!("../../shared/scenarios/paper.toml");
-    let edited = toml
-        .replacen(
-            "# reuse_tolerance_mm = 0.1 ",
-            "reuse_tolerance_mm = 0.1 ",
-            1,
-        )
+    let capped = toml
         .replacen(
             "distance_cap_km = 2000000.0 ",
             "distance_cap_km = 5000.0 ",
             1,
         )
-        .replacen("snapshot_km = [12000.0] ", "snapshot_km = [2000.0] ", 1);
-    assert!(edited.contains("\nreuse_tolerance_mm = 0.1 ") && edited.contains("= 5000.0 "));
-    assert!(edited.contains("= [2000.0] "));
-    std::fs::write(&scenario, edited).expect("write the scenario");
-    let run = |extra: &[&str]| {
+        .replacen("snapshot_km = [24000.0] ", "snapshot_km = [2000.0] ", 1);
+    assert!(capped.contains("= 5000.0 ") && capped.contains("= [2000.0] "));
+    let naive = capped.replacen(
+        "# reuse_tolerance_mm = 0.0 ",
+        "reuse_tolerance_mm = 0.0 ",
+        1,
+    );
+    assert!(naive.contains("\nreuse_tolerance_mm = 0.0 "));
+    let write = |name: &str, text: &str| {
+        let path = dir.join(name);
+        std::fs::write(&path, text).expect("write the scenario");
+        path
+    };
+    let (default_file, naive_file) = (write("default.toml", &capped), write("naive.toml", &naive));
+    let run = |scenario: &std::path::Path, extra: &[&str]| {
         let mut args = vec![
             "simulate",
             "--line",
@@ -130,16 +134,20 @@ fn load_reuse_is_set_in_the_scenario_and_overridden_on_the_command_line() {
         assert_eq!(v["steps"], 10, "{v}");
         (reused, runs)
     };
-    let (reused, runs) = run(&[]);
-    let (naive_reused, naive_runs) = run(&["--reuse-tolerance-mm", "0"]);
+    let (naive_reused, naive_runs) = run(&naive_file, &[]);
     assert_eq!(naive_reused, 0);
     // 10 steps × 6 section kinds (straight and R 3000 m both hands, two directions).
     assert!(naive_runs >= 50, "{naive_runs} runs");
-    assert!(
-        reused > naive_runs / 2,
-        "{reused} of {naive_runs} loads reused"
-    );
-    assert_eq!(runs + reused, naive_runs);
+    for (reused, runs) in [
+        run(&default_file, &[]),
+        run(&naive_file, &["--reuse-tolerance-mm", "0.1"]),
+    ] {
+        assert!(
+            reused > naive_runs / 2,
+            "{reused} of {naive_runs} loads reused"
+        );
+        assert_eq!(runs + reused, naive_runs);
+    }
 }
 
 /// `simulate` with `args` fails with one error line that contains every `part`.

@@ -65,19 +65,20 @@ pub struct MileageSettings {
     /// element radius r_i = r0 + z_i (eq 9).
     pub nominal_radius_mm: f64,
     /// A section kind's wear loads are reused while no wheel's profile has moved by more
-    /// than this (along the profile normal) since they were computed, mm (default 0.02).
-    /// 0 recomputes every step, the naive loop. Published loops hold the wear
-    /// distribution fixed over ~0.1 mm of wear depth (Jendel, Wear 253 (2002) 89–99;
-    /// physics.md §8); with pure Hertz ellipses that lag shortened one run's μ by 54 % on
-    /// an R 400 m line against the naive loop; with the conformal cut and the 4 mm
-    /// smoothing spline 24 pairs of runs there differ by −0.50 ± 0.18 % (mean ±
-    /// standard error, `reusing_wear_loads_moves_the_mileage_by_less_than_2_percent`;
-    /// single pairs −1.9 … +2.0 %) with half the section runs, and on the built-in
-    /// regional line six pairs by +0.26 ± 0.73 % (with the 2 mm spline +0.45 ± 1.37 %
-    /// and, regional, 12 pairs +0.6 ± 2.7 %). The default stays 0.02 mm, where loads
-    /// are reused only while a step moves the profiles less than that (gentle lines,
-    /// tread-only wear); scenarios set it as `sweep.reuse_tolerance_mm`. Plain updates
-    /// only:
+    /// than this (along the profile normal) since they were computed, mm (default 0.1,
+    /// the published value: loops hold the wear distribution fixed over ~0.1 mm of wear
+    /// depth, Jendel, Wear 253 (2002) 89–99; physics.md §8). 0 recomputes every step,
+    /// the naive loop. Measured against it with the conformal cut and the 4 mm
+    /// smoothing spline: on the built-in regional line six pairs differ by +0.26 ±
+    /// 0.73 % (mean ± standard error, single pairs −2.8 … +2.3 %) with half the section
+    /// runs and half the time; on an R 400 m line 24 pairs by −0.50 ± 0.18 %; on the
+    /// paper study's realizations (seeds 1–8) by −0.05 ± 2.4 % (single ones −13 … +8 %,
+    /// as much as a 3 % change of the step moves them) with a tenth fewer runs, since
+    /// its 20× wear moves the profiles past 0.1 mm in most steps. Tests:
+    /// `reusing_wear_loads_on_the_built_in_line_moves_the_mileage_by_less_than_2_percent`
+    /// and its R 400 m sibling. Earlier builds defaulted to 0.02 mm (with
+    /// pure Hertz ellipses the 0.1 mm lag had shortened one run by 54 %). Scenarios set
+    /// it as `sweep.reuse_tolerance_mm`. Plain updates only:
     /// under `max_update_depth_mm` or `update_tolerance_mm` every update computes its
     /// loads on its own profiles (the error control's end loads are the next update's
     /// start loads), since a load held over several short updates is a coarse update
@@ -127,7 +128,7 @@ impl Default for MileageSettings {
             distance_cap_km: 2.0e6,
             density_kg_per_m3: WHEEL_STEEL_DENSITY_KG_PER_M3,
             nominal_radius_mm: 460.0,
-            reuse_tolerance_mm: 0.02,
+            reuse_tolerance_mm: 0.1,
             max_update_depth_mm: 0.0,
             max_updates_per_step: 1024,
             update_tolerance_mm: 0.0,
@@ -1033,7 +1034,7 @@ mod tests {
 
     #[test]
     fn split_and_controlled_updates_hold_no_load_over_worn_profiles() {
-        // The default reuse tolerance (0.02 mm) is wider than a 0.01 mm update: reusing
+        // The default reuse tolerance (0.1 mm) is wider than a 0.01 mm update: reusing
         // within it would hold loads over two updates, and under error control would
         // give the end loads of a short update the start profiles' loads (no error seen).
         let p = Profile::s1002();

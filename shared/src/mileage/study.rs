@@ -328,6 +328,7 @@ mod tests {
     //! mileage is ~20 steps, and scale the wear coefficients only where the property
     //! does not hinge on the absolute rate (stated in each test).
     use super::*;
+    use crate::mileage::line::regional_line;
     use crate::track::section::CurveDirection;
     use crate::wear::laws::{EnergyLaw, WearLawConfig};
 
@@ -590,45 +591,34 @@ mod tests {
         assert!(mf > ms, "s_x = 5 MN/m: {mf} km vs {ms} km");
     }
 
-    #[test]
-    fn reusing_wear_loads_moves_the_mileage_by_less_than_2_percent() {
-        // Reuse happens where a step moves the profiles by less than the tolerance: a
-        // line of one R 400 m curve (two loads per step: both hands) in steps of ~200
-        // km, which move the flanks ~0.05 mm each at the default coefficients, reusing
-        // at the published 0.1 mm (Jendel 2002; five times the default) against the
-        // naive loop (tolerance 0: every load recomputed every step). 24 pairs, seeds
-        // 1–8 × steps 190 / 200 / 210 km, because with the 2 mm spline of earlier builds
-        // a run's μ moved by up to ±8 % under any small change (then: mean +0.45 %,
-        // standard error 1.37 %, single pairs −15.5 … +12.6 %). With the 4 mm spline
-        // (measured 2026-12-17): mean −0.50 %, standard error 0.18 %, single pairs
-        // −1.9 … +2.0 %, 4 230 section runs instead of 8 282. ~5 min on 2 cores. The
-        // built-in line's comparison (150 steps, minutes) is
-        // `WHEELWEAR_BENCH_NAIVE=1 cargo bench --bench mileage`.
-        let line = [curve(1000.0, 400.0, CurveDirection::Right)];
-        let mut naive = Study::default();
-        naive.mileage.reuse_tolerance_mm = 0.0;
-        let s = naive.vehicle_stiffness_mn_per_m();
-        let cases: Vec<(u64, f64)> = (1..=8)
-            .flat_map(|seed| [190.0, 200.0, 210.0].map(|km| (seed, km)))
-            .collect();
-        // (relative difference of μ, section runs naive, section runs reusing)
-        let pairs = on_all_cores(&cases, |&(seed, km)| {
-            let mut n = naive.clone();
-            n.mileage.step_km = km;
-            let mut f = n.clone();
-            f.mileage.reuse_tolerance_mm = 0.1;
-            let (rn, cn) = n.run_line(&line, s, seed).unwrap();
-            let (rf, cf) = f.run_line(&line, s, seed).unwrap();
+    /// Pairs of runs, naive loop (every load recomputed every step) against the
+    /// default load reuse: (relative difference of μ, section runs naive, section runs
+    /// reusing) per (line, step length, seed) case, on all cores.
+    fn reuse_pairs(cases: &[(&[Section], f64, u64)]) -> Vec<(f64, usize, usize)> {
+        let reusing = Study::default();
+        assert_eq!(reusing.mileage.reuse_tolerance_mm, 0.1, "the published value");
+        let s = reusing.vehicle_stiffness_mn_per_m();
+        on_all_cores(cases, |&(line, km, seed)| {
+            let mut f = reusing.clone();
+            f.mileage.step_km = km;
+            let mut n = f.clone();
+            n.mileage.reuse_tolerance_mm = 0.0;
+            let (rn, cn) = n.run_line(line, s, seed).unwrap();
+            let (rf, cf) = f.run_line(line, s, seed).unwrap();
             let (mn, mf) = (rn.mileage_km.unwrap(), rf.mileage_km.unwrap());
             (mf / mn - 1.0, cn.section_runs, cf.section_runs)
-        });
-        assert_eq!(pairs.len(), cases.len());
+        })
+    }
+
+    /// Asserts that the pairs' mean difference of μ is under 2 % and that reuse spared
+    /// more than `spared` of the section runs.
+    fn assert_reuse_keeps_the_mileage(pairs: &[(f64, usize, usize)], spared: f64) {
         let n = pairs.len() as f64;
         let mean = pairs.iter().map(|p| p.0).sum::<f64>() / n;
         let sd = (pairs.iter().map(|p| (p.0 - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
         let (runs_naive, runs_reusing) = pairs.iter().fold((0, 0), |(a, b), p| (a + p.1, b + p.2));
         assert!(
-            4 * runs_reusing < 3 * runs_naive,
+            (runs_reusing as f64) < (1.0 - spared) * runs_naive as f64,
             "section runs {runs_reusing} reusing vs {runs_naive} naive"
         );
         let diffs: Vec<String> = pairs
@@ -642,6 +632,36 @@ mod tests {
             100.0 * sd / n.sqrt(),
             diffs.join(" ")
         );
+    }
+
+    #[test]
+    fn reusing_wear_loads_on_the_built_in_line_moves_the_mileage_by_less_than_2_percent() {
+        // The proof for the default load reuse (0.1 mm, the published value;
+        // Jendel 2002): the built-in regional line at ΔS = 1500 km, seeds 0–3, against
+        // the naive loop. Measured 2026-12-17 (seeds 0–5): +1.7 / −2.8 / +0.5 / −0.4 /
+        // +0.3 / +2.3 %, mean +0.26 ± 0.73 % (seeds 0–3: −0.26 %), 1 584–1 692 section
+        // runs instead of 3 240–3 366 (≈ 35 s instead of ≈ 70 s on one core). Single
+        // runs move by a percent or two under any small change of the physics, so the
+        // mean is what is asserted. ~4 min on 2 cores.
+        let line = regional_line();
+        let cases: Vec<(&[Section], f64, u64)> =
+            (0..4).map(|seed| (line.as_slice(), 1500.0, seed)).collect();
+        assert_reuse_keeps_the_mileage(&reuse_pairs(&cases), 0.4);
+    }
+
+    #[test]
+    fn reusing_wear_loads_on_a_tight_curve_moves_the_mileage_by_less_than_2_percent() {
+        // A line of one R 400 m curve (two loads per step: both hands) in steps of 200
+        // km, which move the flanks ~0.05 mm each at the default coefficients, so loads
+        // are held over two steps: the flanging regime where a lag would show. With
+        // the 4 mm spline (measured 2026-12-17, 24 pairs: seeds 1–8 × 190 / 200 / 210
+        // km) mean −0.50 %, standard error 0.18 %, single pairs −1.9 … +2.0 %, 4 230
+        // section runs instead of 8 282; with the 2 mm spline of earlier builds single
+        // pairs scattered by ±15 % (mean +0.45 ± 1.37 %). ~2 min on 2 cores.
+        let line = [curve(1000.0, 400.0, CurveDirection::Right)];
+        let cases: Vec<(&[Section], f64, u64)> =
+            (1..=8).map(|seed| (line.as_slice(), 200.0, seed)).collect();
+        assert_reuse_keeps_the_mileage(&reuse_pairs(&cases), 0.25);
     }
 
     #[test]

@@ -472,7 +472,7 @@ mod tests {
             "one per step (the paper's plain loop)"
         );
         assert!(
-            reuse_label(&plain).contains("0.02 mm"),
+            reuse_label(&plain).contains("0.1 mm"),
             "{}",
             reuse_label(&plain)
         );

@@ -88,8 +88,9 @@ fn rejected(key: String, e: &dyn std::fmt::Display) -> Invalid {
 /// `[smoothing]` and `[contact]` are omitted at their defaults, so a changed default
 /// changes samples without changing the text): raised with every such change. 1 is
 /// every build before 2026-12-17's smoothing length of 4 mm (their physics hash was
-/// the bare canonical form); 2 is that length.
-pub const MODEL_REVISION: u32 = 2;
+/// the bare canonical form); 2 is that length; 3 the load-reuse tolerance of 0.1 mm
+/// (was 0.02 mm).
+pub const MODEL_REVISION: u32 = 3;
 
 fn is_default_smoothing(s: &SmoothingSettings) -> bool {
     *s == SmoothingSettings::default()

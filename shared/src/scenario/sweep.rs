@@ -66,7 +66,7 @@ pub struct SweepSpec {
     pub update_tolerance_mm: f64,
     /// A section kind's wear loads are reused in later steps while no wheel profile has
     /// moved by more than this since they were computed, mm along the profile normal
-    /// (default 0.02 mm, see `MileageSettings::reuse_tolerance_mm`; 0: every step
+    /// (default 0.1 mm, see `MileageSettings::reuse_tolerance_mm`; 0: every step
     /// computes every load, the naive loop).
     #[serde(
         default = "default_reuse_tolerance_mm",

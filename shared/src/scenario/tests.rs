@@ -547,11 +547,11 @@ fn an_update_error_tolerance_is_read_and_a_negative_one_rejected() {
 
 #[test]
 fn a_load_reuse_tolerance_is_read_and_a_negative_one_rejected() {
-    let line = "# reuse_tolerance_mm = 0.1 ";
+    let line = "# reuse_tolerance_mm = 0.0 ";
     let s =
-        Scenario::from_toml_str(&edited(line, "reuse_tolerance_mm = 0.1 "), "paper.toml").unwrap();
+        Scenario::from_toml_str(&edited(line, "reuse_tolerance_mm = 0.05 "), "paper.toml").unwrap();
     let study = crate::mileage::study::Study::from_scenario(&s).unwrap();
-    assert_eq!(study.mileage.reuse_tolerance_mm, 0.1);
+    assert_eq!(study.mileage.reuse_tolerance_mm, 0.05);
     assert_ne!(s.hash_hex().unwrap(), Scenario::paper().hash_hex().unwrap());
     // Absent is the library's default, and writing the default is the same scenario.
     let default = crate::mileage::MileageSettings::default().reuse_tolerance_mm;
@@ -568,7 +568,7 @@ fn a_load_reuse_tolerance_is_read_and_a_negative_one_rejected() {
     // `scenario show --full` prints it (and the update knobs) at the defaults too.
     let full = Scenario::paper().to_full_toml_string().unwrap();
     for key in [
-        "\nreuse_tolerance_mm = 0.02\n",
+        "\nreuse_tolerance_mm = 0.1\n",
         "\nmax_update_depth_mm = 0.0\n",
         "\nupdate_tolerance_mm = 0.0\n",
     ] {
