@@ -596,7 +596,10 @@ mod tests {
     /// reusing) per (line, step length, seed) case, on all cores.
     fn reuse_pairs(cases: &[(&[Section], f64, u64)]) -> Vec<(f64, usize, usize)> {
         let reusing = Study::default();
-        assert_eq!(reusing.mileage.reuse_tolerance_mm, 0.1, "the published value");
+        assert_eq!(
+            reusing.mileage.reuse_tolerance_mm, 0.1,
+            "the published value"
+        );
         let s = reusing.vehicle_stiffness_mn_per_m();
         on_all_cores(cases, |&(line, km, seed)| {
             let mut f = reusing.clone();
