@@ -227,7 +227,7 @@ pub struct StepRecord {
     pub updates_rejected: usize,
     /// Deepest wear that one profile update of the step removed from any wheel, mm
     /// along the profile normal (smoothed). What decides whether the loop has
-    /// converged in its update length: see [`COARSE_UPDATE_DEPTH_MM`].
+    /// converged in its update length: see [`coarse_update_depth_mm`].
     #[serde(default)]
     pub max_update_depth_mm: f64,
     /// Every wheel's heights after the step, when `keep_profiles` is set.
@@ -239,12 +239,20 @@ fn one() -> usize {
     1
 }
 
-/// Profile updates deeper than this (mm along the normal) leave μ short of the value
-/// that shorter updates converge to: on the curvy R 400 m test line 0.05 mm updates
-/// still gave ≈ 40 % less than 0.01 mm ones, on the paper study 0.1 mm gave 53 599 km
-/// against 72 944 km with error control at 0.03 mm (issue 4). Runs with deeper
-/// updates say so ([`MileageResult::coarse_update_warning`]).
-pub const COARSE_UPDATE_DEPTH_MM: f64 = 0.05;
+/// Deepest profile update (mm along the normal) that still gives μ converged in the
+/// update length, for a smoothing spline of `spline_length_mm`; runs with deeper updates
+/// say so ([`MileageResult::coarse_update_warning`]). Measured (issue 4):
+/// - 2 mm spline: 0.05 mm updates still gave ≈ 40 % less than 0.01 mm ones on the curvy
+///   R 400 m test line, and 0.1 mm 53 599 km against 72 944 km with error control at
+///   0.03 mm on the paper study, so 0.05 mm. Shorter splines (and 3 mm, which was
+///   still +23 % from ΔS = 1500 to 750 km) get the same bound.
+/// - 4 mm spline (the default) and longer: the paper study's realizations (seeds 1–8)
+///   with 375 km steps, whose updates reach 0.44–0.66 mm, land +0.3 ± 0.6 % from 0.1 mm
+///   updates; 750 km steps (0.83–0.91 mm) −2.2 ± 1.7 %, 1500 km (1.3–1.8 mm)
+///   −6.7 ± 2.9 %; so 0.7 mm.
+pub fn coarse_update_depth_mm(spline_length_mm: f64) -> f64 {
+    if spline_length_mm >= 4.0 { 0.7 } else { 0.05 }
+}
 
 /// Wheel heights at one snapshot distance (interpolated between steps).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -296,21 +304,30 @@ impl MileageResult {
     }
 
     /// A warning for the user when an update went deeper than
-    /// [`COARSE_UPDATE_DEPTH_MM`]: the mileage is then not converged in the update
-    /// length, and the message says how to check it. None for a run with error control
-    /// (`settings.update_tolerance_mm` > 0): it judges its updates by their error.
+    /// [`coarse_update_depth_mm`] for the run's spline: the mileage is then not
+    /// converged in the update length, and the message says how to check it. None for
+    /// a run with error control (`settings.update_tolerance_mm` > 0): it judges its
+    /// updates by their error.
     pub fn coarse_update_warning(&self, settings: &MileageSettings) -> Option<String> {
         if settings.update_tolerance_mm > 0.0 {
             return None;
         }
         let (depth, step) = self.deepest_update()?;
-        (depth > COARSE_UPDATE_DEPTH_MM).then(|| {
+        let spline = settings.smoothing.spline_length_mm;
+        let bound = coarse_update_depth_mm(spline);
+        (depth > bound).then(|| {
+            let measured = if bound > 0.1 {
+                "the paper study's 1500 km steps, 1.3-1.8 mm deep, are 6.7 % short of 0.1 mm \
+                 updates, its 375 km steps within 0.3 %"
+            } else {
+                "2-5x short on tight curves"
+            };
             format!(
                 "profile updates wore up to {depth:.3} mm along the normal in one go \
-                 (step {step}); above {COARSE_UPDATE_DEPTH_MM} mm the mileage can come \
-                 out short of its converged value (≈ 14 % against 0.1 mm updates on the \
-                 paper study's seed 1, 2–5× with a 2 mm smoothing spline): check it with \
-                 --update-tolerance-mm 0.01 or --max-update-depth-mm 0.01"
+                 (step {step}); above {bound} mm with a {spline} mm smoothing spline the \
+                 mileage can come out short of its converged value ({measured}): check it \
+                 with a shorter --step-km, --update-tolerance-mm 0.01 or \
+                 --max-update-depth-mm 0.1"
             )
         })
     }
@@ -1143,20 +1160,40 @@ mod tests {
         assert!(split.steps.iter().any(|s| s.updates >= 2));
         let (deepest, _) = plain.deepest_update().unwrap();
         assert!(deepest > bound, "{deepest} mm");
-        // 0.1 mm is still coarse: both runs warn, and name the deepest update.
-        let w = split.coarse_update_warning(&keep).unwrap();
+        // 0.1 mm is coarse for a 2 mm spline: both runs warn, and name the deepest
+        // update; the default 4 mm spline allows 0.7 mm.
+        let narrow = MileageSettings {
+            smoothing: SmoothingSettings {
+                spline_length_mm: 2.0,
+                ..keep.smoothing
+            },
+            ..keep.clone()
+        };
+        let w = split.coarse_update_warning(&narrow).unwrap();
         let (d, k) = split.deepest_update().unwrap();
         assert!(
             w.contains(&format!("{d:.3} mm")) && w.contains(&format!("step {k}")),
             "{w}"
         );
-        assert!(plain.coarse_update_warning(&keep).is_some());
-        // Updates within the threshold do not.
-        let mut fine = split.clone();
-        for s in &mut fine.steps {
-            s.max_update_depth_mm = COARSE_UPDATE_DEPTH_MM;
+        assert!(
+            w.contains("above 0.05 mm with a 2 mm smoothing spline"),
+            "{w}"
+        );
+        assert!(plain.coarse_update_warning(&narrow).is_some());
+        assert!(split.coarse_update_warning(&keep).is_none());
+        // Updates within the threshold do not warn, a hair deeper do.
+        for (settings, bound) in [(&narrow, 0.05), (&keep, 0.7)] {
+            let mut at = split.clone();
+            for s in &mut at.steps {
+                s.max_update_depth_mm = bound;
+            }
+            assert!(at.coarse_update_warning(settings).is_none(), "{bound} mm");
+            at.steps[0].max_update_depth_mm = bound * 1.01;
+            let w = at
+                .coarse_update_warning(settings)
+                .expect("deeper than the bound");
+            assert!(w.contains(&format!("above {bound} mm")), "{w}");
         }
-        assert!(fine.coarse_update_warning(&keep).is_none());
         // An error-controlled run is judged by its error, not its depth.
         let controlled = MileageSettings {
             update_tolerance_mm: 0.01,

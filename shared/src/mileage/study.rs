@@ -686,7 +686,9 @@ mod tests {
         // Two wear steps of the paper scenario: 22 and 7 section runs on 1 and on 3
         // threads (more threads than this machine may have cores); one contact table for
         // the new wheels, then the 4 forward wheelsets' (the reversed ones mirrored).
-        let sc = Scenario::paper();
+        // In the paper's 1500 km steps (the scenario's own are 375 km).
+        let mut sc = Scenario::paper();
+        sc.sweep.wear_step_km = 1500.0;
         let mut study = Study::from_scenario(&sc).unwrap();
         study.mileage.distance_cap_km = 3000.0;
         let s = study.vehicle_stiffness_mn_per_m();
@@ -701,7 +703,8 @@ mod tests {
 
     #[test]
     fn a_capped_realization_becomes_a_censored_sample_with_radii_at_the_snapshots() {
-        let sc = Scenario::paper();
+        let mut sc = Scenario::paper();
+        sc.sweep.wear_step_km = 1500.0;
         let mut study = Study::from_scenario(&sc).unwrap();
         study.mileage.distance_cap_km = 1500.0;
         study.mileage.snapshot_km = vec![750.0];

@@ -10,7 +10,7 @@ use super::{
     ReportFiles, ReportInputs, ReportSettings, ReportSummary, SampleCounts, grids_from_fields,
     write_report,
 };
-use crate::mileage::run::COARSE_UPDATE_DEPTH_MM;
+use crate::mileage::run::coarse_update_depth_mm;
 use crate::network::semi_markov::OperationProcess;
 use crate::protocol::SampleRecord;
 use crate::scenario::Scenario;
@@ -189,11 +189,7 @@ pub fn inputs_from_sweep(dir: &Path) -> Result<ReportInputs, ReportError> {
         scenario_table,
         notes: {
             let mut n = notes(search.as_ref(), &map_source);
-            if let Some(w) = scenario
-                .as_ref()
-                .ok()
-                .and_then(|s| coarse_updates_note(&s.sweep))
-            {
+            if let Some(w) = scenario.as_ref().ok().and_then(coarse_updates_note) {
                 n.push(w);
             }
             n
@@ -283,13 +279,17 @@ fn reuse_label(sweep: &crate::scenario::SweepSpec) -> String {
     }
 }
 
-/// A caution for the report when the sweep's profile updates are of the kind that left
-/// μ short of its converged value in every measurement of issue 4 (plain steps, or a
-/// depth bound coarser than [`COARSE_UPDATE_DEPTH_MM`]); `None` when they are not.
-/// The samples do not record how deep their updates went, so this judges the settings.
-fn coarse_updates_note(sweep: &crate::scenario::SweepSpec) -> Option<String> {
+/// A caution for the report when the sweep's profile updates may be too coarse for μ
+/// to be converged in their length (plain steps, whose depth the settings do not fix,
+/// or a depth bound coarser than [`coarse_update_depth_mm`] for the scenario's
+/// smoothing spline); `None` when they are not. The samples do not record how deep
+/// their updates went, so this judges the settings.
+fn coarse_updates_note(scenario: &Scenario) -> Option<String> {
+    let sweep = &scenario.sweep;
+    let spline = scenario.smoothing.spline_length_mm;
+    let fine = coarse_update_depth_mm(spline);
     let bound = sweep.max_update_depth_mm;
-    if sweep.update_tolerance_mm > 0.0 || (bound > 0.0 && bound <= COARSE_UPDATE_DEPTH_MM) {
+    if sweep.update_tolerance_mm > 0.0 || (bound > 0.0 && bound <= fine) {
         return None;
     }
     let how = if bound > 0.0 {
@@ -297,15 +297,21 @@ fn coarse_updates_note(sweep: &crate::scenario::SweepSpec) -> Option<String> {
     } else {
         format!("one profile update per {} km step", sweep.wear_step_km)
     };
+    let measured = if fine > 0.1 {
+        "the built-in paper study's 1500 km steps (1.3-1.8 mm deep) are 6.7 % short of \
+         0.1 mm updates, its 375 km steps (up to 0.66 mm) within 0.3 %"
+    } else {
+        "with this spline the paper study was a third or more short"
+    };
     Some(format!(
         "Numerics: the realizations wore their profiles in {how}, without error control. \
-         Updates deeper than {COARSE_UPDATE_DEPTH_MM} mm along the profile normal can \
-         leave μ short of the value that shorter updates converge to: by ≈ 14 % on the \
-         paper study (seed 1, against 0.1 mm updates) with the default 4 mm smoothing \
-         spline, by a third or more with 2 mm (README, \"Smoothing length\" and \"Step \
-         size matters on tight curves\"). Before reading an \
-         optimum off these maps, check it with sweep.update_tolerance_mm = 0.01 or \
-         sweep.max_update_depth_mm = 0.01, or a shorter sweep.wear_step_km."
+         With the {spline} mm smoothing spline, updates deeper than {fine} mm along the \
+         profile normal can leave μ short of the value that shorter updates converge to \
+         ({measured}; README, \"Smoothing length\" and \"Step size matters on tight \
+         curves\"). `wheelwear simulate --scenario FILE --seed K` prints how deep a \
+         realization's updates went; before reading an optimum off these maps, check it \
+         with a shorter sweep.wear_step_km, sweep.update_tolerance_mm = 0.01 or \
+         sweep.max_update_depth_mm = 0.1."
     ))
 }
 
@@ -461,10 +467,12 @@ mod tests {
 
     #[test]
     fn the_report_cautions_against_coarse_profile_updates_and_only_against_them() {
-        let plain = Scenario::paper().sweep;
-        let n = coarse_updates_note(&plain).expect("the paper's plain loop is coarse");
+        let paper = Scenario::paper();
+        let plain = paper.sweep.clone();
+        let n = coarse_updates_note(&paper).expect("plain steps may be coarse");
         assert!(
-            n.contains("one profile update per 1500 km step") && n.contains("0.05 mm"),
+            n.contains("one profile update per 375 km step")
+                && n.contains("4 mm smoothing spline, updates deeper than 0.7 mm"),
             "{n}"
         );
         assert_eq!(
@@ -479,17 +487,29 @@ mod tests {
         let mut naive = plain.clone();
         naive.reuse_tolerance_mm = 0.0;
         assert!(reuse_label(&naive).starts_with("never"));
+        let with = |sweep: &crate::scenario::SweepSpec, spline_length_mm: f64| {
+            let mut s = paper.clone();
+            s.sweep = sweep.clone();
+            s.smoothing.spline_length_mm = spline_length_mm;
+            coarse_updates_note(&s)
+        };
         let mut bounded = plain.clone();
         bounded.max_update_depth_mm = 0.4;
-        let n = coarse_updates_note(&bounded).expect("0.4 mm is coarse");
-        assert!(n.contains("updates up to 0.4 mm deep"), "{n}");
+        assert_eq!(with(&bounded, 4.0), None);
+        let n = with(&bounded, 2.0).expect("0.4 mm is coarse for a 2 mm spline");
+        assert!(
+            n.contains("updates up to 0.4 mm deep") && n.contains("deeper than 0.05 mm"),
+            "{n}"
+        );
+        bounded.max_update_depth_mm = 0.8;
+        assert!(with(&bounded, 4.0).is_some());
         bounded.max_update_depth_mm = 0.01;
-        assert_eq!(coarse_updates_note(&bounded), None);
+        assert_eq!(with(&bounded, 2.0), None);
         assert!(updates_label(&bounded).contains("0.01 mm"));
         assert!(reuse_label(&bounded).starts_with("never"));
         let mut controlled = plain.clone();
         controlled.update_tolerance_mm = 0.01;
-        assert_eq!(coarse_updates_note(&controlled), None);
+        assert_eq!(with(&controlled, 2.0), None);
         assert!(updates_label(&controlled).starts_with("error-controlled"));
     }
 

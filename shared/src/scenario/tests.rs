@@ -496,7 +496,7 @@ fn scenario_tables_reach_the_wear_to_exhaustion_study() {
     assert_eq!(study.mileage.limits.min_qr_mm, 7.0);
     assert_eq!(study.model.track_geometry.gauge_mm, 1432.0);
     assert_eq!(study.model.section.dynamics.time_step_s, 0.001);
-    assert_eq!(study.mileage.step_km, 1500.0);
+    assert_eq!(study.mileage.step_km, 375.0);
 }
 
 #[test]
