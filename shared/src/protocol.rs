@@ -308,6 +308,43 @@ pub mod ipc {
         OpenOrCreate,
     }
 
+    /// A failed open or create, and whether the service looked orphaned: its static
+    /// config left behind without the dynamic one (a process killed while it removed
+    /// or created the service), which iceoryx2 reports as hanging in creation forever.
+    struct Failure {
+        err: IpcError,
+        orphaned: bool,
+    }
+
+    /// `attempt` once, and again after removing the service by force when it failed on
+    /// an orphaned service (never for `Open::Open`: an opener does not own the name).
+    /// Why this is safe: a service whose dynamic config has been missing for iceoryx2's
+    /// whole creation timeout (500 ms) has no process attached to it, and the names we
+    /// create are owned by one live process (the coordinator holds the sweep
+    /// directory's lock; worker tags are unique among live workers). Without it a sweep
+    /// killed at the wrong moment could never start again on its directory.
+    fn with_orphan_recovery<T>(
+        node: &Node<Ipc>,
+        name: &iceoryx2::prelude::ServiceName,
+        pattern: iceoryx2::prelude::MessagingPattern,
+        how: Open,
+        mut attempt: impl FnMut() -> Result<T, Failure>,
+    ) -> Result<T, IpcError> {
+        match attempt() {
+            Err(f) if f.orphaned && how != Open::Open => {
+                tracing::warn!(
+                    service = %name,
+                    "removing an orphaned iceoryx2 service left by a killed process"
+                );
+                // SAFETY: no process uses an orphaned service (see above).
+                unsafe { node.force_remove_service(name, pattern) }
+                    .map_err(err("remove orphaned service", name.as_str()))?;
+                attempt().map_err(|f| f.err)
+            }
+            r => r.map_err(|f| f.err),
+        }
+    }
+
     /// Worker `tag`'s job service: one server (the worker), one client (the coordinator),
     /// no overflow for requests or responses (the notes' data-losing default).
     pub fn jobs_service(
@@ -316,28 +353,47 @@ pub mod ipc {
         tag: &str,
         how: Open,
     ) -> Result<JobsService, IpcError> {
+        use iceoryx2::service::builder::request_response::{
+            RequestResponseCreateError as C, RequestResponseOpenError as O,
+            RequestResponseOpenOrCreateError as OC,
+        };
         let name = worker_jobs_service(key, tag);
-        let builder = node
-            .service_builder(&service_name(&name)?)
-            .request_response::<[u8], [u8]>()
-            .max_servers(1)
-            .max_clients(1)
-            .max_nodes(4)
-            .enable_safe_overflow_for_requests(false)
-            .enable_safe_overflow_for_responses(false)
-            .max_active_requests_per_client(MAX_ACTIVE_REQUESTS)
-            .max_response_buffer_size(2);
-        match how {
-            Open::Create => builder
-                .create()
-                .map_err(err("create request-response service", &name)),
-            Open::Open => builder
-                .open()
-                .map_err(err("open request-response service", &name)),
-            Open::OpenOrCreate => builder
-                .open_or_create()
-                .map_err(err("open or create request-response service", &name)),
-        }
+        let sname = service_name(&name)?;
+        let builder = || {
+            node.service_builder(&sname)
+                .request_response::<[u8], [u8]>()
+                .max_servers(1)
+                .max_clients(1)
+                .max_nodes(4)
+                .enable_safe_overflow_for_requests(false)
+                .enable_safe_overflow_for_responses(false)
+                .max_active_requests_per_client(MAX_ACTIVE_REQUESTS)
+                .max_response_buffer_size(2)
+        };
+        let hangs = || matches!(builder().open(), Err(O::HangsInCreation));
+        let fail = |what, orphaned, e: &dyn core::fmt::Debug| Failure {
+            err: err(what, &name)(e),
+            orphaned,
+        };
+        with_orphan_recovery(
+            node,
+            &sname,
+            iceoryx2::prelude::MessagingPattern::RequestResponse,
+            how,
+            || match how {
+                Open::Create => builder().create().map_err(|e| {
+                    let orphaned = matches!(e, C::AlreadyExists | C::HangsInCreation) && hangs();
+                    fail("create request-response service", orphaned, &e)
+                }),
+                Open::Open => builder()
+                    .open()
+                    .map_err(|e| fail("open request-response service", false, &e)),
+                Open::OpenOrCreate => builder().open_or_create().map_err(|e| {
+                    let orphaned = matches!(e, OC::RequestResponseOpenError(O::HangsInCreation));
+                    fail("open or create request-response service", orphaned, &e)
+                }),
+            },
+        )
     }
 
     fn event_service(
@@ -348,19 +404,41 @@ pub mod ipc {
         nodes: usize,
         how: Open,
     ) -> Result<WakeService, IpcError> {
-        let builder = node
-            .service_builder(&service_name(name)?)
-            .event()
-            .max_notifiers(notifiers)
-            .max_listeners(listeners)
-            .max_nodes(nodes);
-        match how {
-            Open::Create => builder.create().map_err(err("create event service", name)),
-            Open::Open => builder.open().map_err(err("open event service", name)),
-            Open::OpenOrCreate => builder
-                .open_or_create()
-                .map_err(err("open or create event service", name)),
-        }
+        use iceoryx2::service::builder::event::{
+            EventCreateError as C, EventOpenError as O, EventOpenOrCreateError as OC,
+        };
+        let sname = service_name(name)?;
+        let builder = || {
+            node.service_builder(&sname)
+                .event()
+                .max_notifiers(notifiers)
+                .max_listeners(listeners)
+                .max_nodes(nodes)
+        };
+        let hangs = || matches!(builder().open(), Err(O::HangsInCreation));
+        let fail = |what, orphaned, e: &dyn core::fmt::Debug| Failure {
+            err: err(what, name)(e),
+            orphaned,
+        };
+        with_orphan_recovery(
+            node,
+            &sname,
+            iceoryx2::prelude::MessagingPattern::Event,
+            how,
+            || match how {
+                Open::Create => builder().create().map_err(|e| {
+                    let orphaned = matches!(e, C::AlreadyExists) && hangs();
+                    fail("create event service", orphaned, &e)
+                }),
+                Open::Open => builder()
+                    .open()
+                    .map_err(|e| fail("open event service", false, &e)),
+                Open::OpenOrCreate => builder().open_or_create().map_err(|e| {
+                    let orphaned = matches!(e, OC::EventOpenError(O::HangsInCreation));
+                    fail("open or create event service", orphaned, &e)
+                }),
+            },
+        )
     }
 
     /// The shared coordinator wake event (every worker notifies, the coordinator listens).
@@ -507,6 +585,65 @@ mod tests {
         // Names must stay under iceoryx2's 255-byte service and 128-byte node limits.
         assert!(worker_jobs_service(&a, "4294967295-4294967295").len() < 255);
         assert!(worker_node_name(&a, "4294967295-4294967295").len() < 128);
+    }
+
+    /// The iceoryx2 static-config files (`*.service`) present now.
+    fn static_configs() -> std::collections::BTreeSet<std::path::PathBuf> {
+        let dir = iceoryx2::config::Config::global_config()
+            .global
+            .service_dir()
+            .to_string();
+        std::fs::read_dir(dir)
+            .map(|d| {
+                d.filter_map(|e| e.ok().map(|e| e.path()))
+                    .filter(|p| p.extension().is_some_and(|x| x == "service"))
+                    .collect()
+            })
+            .unwrap_or_default()
+    }
+
+    #[test]
+    fn a_service_orphaned_by_a_killed_process_is_removed_and_created_again() {
+        // The state a coordinator SIGKILLed while removing its wake service leaves (seen
+        // 2026-12-18 in the optimize kill test): the static config without the dynamic
+        // one. iceoryx2 then reports the service as hanging in creation on every open,
+        // so a sweep on that directory could never start again.
+        use iceoryx2::service::builder::event::EventOpenError;
+        ipc::quiet_logging();
+        let key = format!("orphan-test-{}", std::process::id());
+        let node = ipc::node(&coordinator_node_name(&key)).unwrap();
+        let before = static_configs();
+        let wake = ipc::coordinator_wake(&node, &key, ipc::Open::OpenOrCreate).unwrap();
+        let created: Vec<_> = static_configs().difference(&before).cloned().collect();
+        assert_eq!(created.len(), 1, "{created:?}");
+        let text = std::fs::read(&created[0]).unwrap();
+        drop(wake);
+        assert!(
+            !created[0].exists(),
+            "dropping the last port removes the service"
+        );
+        // Put the static config back alone, read-only as iceoryx2 leaves it.
+        std::fs::write(&created[0], &text).unwrap();
+        let mut perm = std::fs::metadata(&created[0]).unwrap().permissions();
+        perm.set_readonly(true);
+        std::fs::set_permissions(&created[0], perm).unwrap();
+        let name: iceoryx2::prelude::ServiceName =
+            coordinator_wake_service(&key).as_str().try_into().unwrap();
+        let open = node.service_builder(&name).event().open();
+        assert!(
+            matches!(open, Err(EventOpenError::HangsInCreation)),
+            "not orphaned: {open:?}"
+        );
+        // An opener does not touch it; the owner's open-or-create recovers.
+        let e = ipc::coordinator_wake(&node, &key, ipc::Open::Open).unwrap_err();
+        assert!(e.detail.contains("HangsInCreation"), "{e}");
+        let wake = ipc::coordinator_wake(&node, &key, ipc::Open::OpenOrCreate).unwrap();
+        let listener = wake.listener_builder().create().unwrap();
+        let notifier = wake.notifier_builder().create().unwrap();
+        notifier.notify().unwrap();
+        let mut got = 0;
+        listener.try_wait(|_| got += 1).unwrap();
+        assert_eq!(got, 1, "the recreated service carries events");
     }
 
     #[test]

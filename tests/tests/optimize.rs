@@ -205,10 +205,27 @@ fn optimize_line_mode_still_runs_eq11_on_the_line() {
     assert_eq!(v["evaluations"], 1);
     let m = v["mileage_km"].as_f64().unwrap();
     assert!(m > 0.0 && m.is_finite(), "{m}");
-    // The plain 1500 km loop wears up to ≈ 0.18 mm per update on this line: the search
-    // says its mileages are not converged in the update length.
+    // The plain 1500 km loop wears up to ≈ 0.18 mm per update on this line, within the
+    // 0.7 mm that the 4 mm smoothing spline converges at: no warning.
+    assert!(
+        !stderr.contains("the first evaluation that did"),
+        "coarse-update warning in: {stderr}"
+    );
+    // The paper scenario's fast wear on the same line reaches ≈ 0.9 mm in its 375 km
+    // steps: the search says its mileages may not be converged in the update length.
+    let (ok, _, stderr) = run_wheelwear(&[
+        "optimize",
+        "--line",
+        "--scenario",
+        "paper",
+        "--max-evaluations",
+        "1",
+        "--json",
+    ]);
+    assert!(ok, "{stderr}");
     assert!(
         stderr.contains("the first evaluation that did")
+            && stderr.contains("above 0.7 mm with a 4 mm smoothing spline")
             && stderr.contains("--update-tolerance-mm"),
         "no coarse-update warning in: {stderr}"
     );
