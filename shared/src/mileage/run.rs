@@ -441,6 +441,7 @@ pub fn wear_to_exhaustion(
     let mut distance_km = 0.0;
     let mut capped = false;
     let mut step_index = 0;
+    let mut bound_steps = SmoothingBoundSteps::default();
     let control = settings.update_tolerance_mm > 0.0;
     // Split updates are short so that the loads follow the wear; a load held over
     // several of them would undo that (curvy line, seed 1, bound 0.01 mm: 212 117 km
@@ -570,19 +571,16 @@ pub fn wear_to_exhaustion(
             // A step only removes material: where the profile before it was already more
             // concave than this step's rail curvature allows, no redistribution of the
             // step's wear can make it compatible; the report says which case it is.
-            tracing::warn!(
+            let no_worse = totals.excess_left
+                <= totals.excess_before + settings.smoothing.curvature_tolerance_per_mm;
+            tracing::debug!(
                 step = step_index + 1,
                 excess_left_per_mm = totals.excess_left,
                 excess_before_step_per_mm = totals.excess_before,
-                "smoothing reached its round bound without full curvature compatibility{}",
-                if totals.excess_left
-                    <= totals.excess_before + settings.smoothing.curvature_tolerance_per_mm
-                {
-                    " (no worse than the profile before the step)"
-                } else {
-                    ""
-                }
+                no_worse,
+                "smoothing reached its round bound without full curvature compatibility"
             );
+            bound_steps.record(step_index + 1, totals.excess_left, no_worse);
         }
         if totals.update_bound_hit {
             tracing::warn!(
@@ -627,6 +625,7 @@ pub fn wear_to_exhaustion(
                 .then(|| current.iter().map(|p| p.z_mm().to_vec()).collect()),
         });
     }
+    bound_steps.report(step_index);
     let mileage = tracker.mileage();
     Ok(MileageResult {
         mileage_km: mileage.map(|(m, _)| m),
@@ -642,6 +641,50 @@ pub fn wear_to_exhaustion(
         dy_mm: dy,
         final_z_mm: current.iter().map(|p| p.z_mm().to_vec()).collect(),
     })
+}
+
+/// The steps whose smoothing hit its round bound, reported once per run: one line per
+/// step filled a sweep's `workers.log` (457 lines for the 18 realizations of the main
+/// job); each step's flag stays in its record (`smoothing_bound_hit`).
+#[derive(Default)]
+struct SmoothingBoundSteps {
+    count: usize,
+    first: usize,
+    worst_excess_per_mm: f64,
+    worse_than_before: usize,
+}
+
+impl SmoothingBoundSteps {
+    fn record(&mut self, step: usize, excess_left_per_mm: f64, no_worse: bool) {
+        if self.count == 0 {
+            self.first = step;
+        }
+        self.count += 1;
+        self.worst_excess_per_mm = self.worst_excess_per_mm.max(excess_left_per_mm);
+        self.worse_than_before += usize::from(!no_worse);
+    }
+
+    fn report(&self, steps: usize) {
+        if self.count == 0 {
+            return;
+        }
+        tracing::warn!(
+            steps_hit = self.count,
+            of_steps = steps,
+            first_step = self.first,
+            worst_excess_per_mm = self.worst_excess_per_mm,
+            worse_than_before_the_step = self.worse_than_before,
+            "smoothing reached its round bound without full curvature compatibility in {} \
+             of {steps} steps; {}",
+            self.count,
+            if self.worse_than_before == 0 {
+                "each left the profile no more incompatible than before its step"
+            } else {
+                "some left the profile more incompatible than before their step \
+                 (raise smoothing.max_rounds, or see the steps' smoothing_bound_hit)"
+            }
+        );
+    }
 }
 
 /// One profile update: every wheel's smoothed wear of `step` and what smoothing did.
@@ -1374,6 +1417,18 @@ mod tests {
             let mid = 0.5 * (z1[1][i] + z2[1][i]);
             assert!((r.snapshots[1].z_mm[1][i] - mid).abs() < 1e-12);
         }
+    }
+
+    #[test]
+    fn smoothing_bound_steps_are_summed_up_for_one_report_per_run() {
+        let mut b = SmoothingBoundSteps::default();
+        b.record(8, 0.02, true);
+        b.record(9, 0.12, false);
+        b.record(12, 0.05, true);
+        assert_eq!(
+            (b.count, b.first, b.worst_excess_per_mm, b.worse_than_before),
+            (3, 8, 0.12, 1)
+        );
     }
 
     #[test]
