@@ -158,9 +158,10 @@ fn operation_is_reproducible_from_its_seed_and_from_a_copied_scenario_file() {
 fn operation_segments_add_up_to_the_wear_step() {
     let v = operation_json(&["--distance-km", "4000", "--seed", "1", "--segments"]);
     let segs = v["segments"].as_array().unwrap();
-    // 1500 + 1500 + 1000 km.
-    assert_eq!(segs.len(), 3);
-    for (s, km) in segs.iter().zip([1500.0, 1500.0, 1000.0]) {
+    // The paper scenario's wear step is 375 km: 10 × 375 + 250 km.
+    let expected: Vec<f64> = [375.0; 10].into_iter().chain([250.0]).collect();
+    assert_eq!(segs.len(), expected.len());
+    for (s, &km) in segs.iter().zip(&expected) {
         let m: f64 = s["lengths"]
             .as_array()
             .unwrap()
