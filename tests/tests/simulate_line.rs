@@ -45,7 +45,12 @@ fn simulate_line_json_reports_an_interpolated_mileage_and_its_governing_conditio
     assert_eq!(per_step.len(), steps);
     // Interpolated inside the last step: between its start and its end.
     let last = per_step[steps - 1]["distance_km"].as_f64().unwrap();
-    assert!(m > last - 1500.0 && m <= last, "{m} vs last step at {last}");
+    let before = per_step[steps - 2]["distance_km"].as_f64().unwrap();
+    assert_eq!(last - before, 375.0, "the paper scenario's wear step");
+    assert!(
+        m > before && m <= last,
+        "{m} vs last step from {before} to {last}"
+    );
     for s in per_step {
         for k in [
             "flange_height_mm",
