@@ -1,5 +1,6 @@
-//! Contact table build (S1002 on UIC60, both wheels, −12..12 mm at 0.1 mm) and one
-//! table lookup. Goals (issue 2): build ≤ 5 ms, lookup ≤ 50 ns on one core.
+//! Contact table build (S1002 on UIC60, both wheels, −12..12 mm at 0.1 mm), the build
+//! for a worn wheelset whose thinned flanges widen the table, and one table lookup.
+//! Goals (issue 2): build ≤ 5 ms, lookup ≤ 50 ns on one core.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
@@ -18,6 +19,30 @@ fn bench(c: &mut Criterion) {
             build_table(
                 black_box(&wheel),
                 black_box(&wheel),
+                black_box(&rail),
+                &track,
+                &material,
+                &settings,
+            )
+        })
+    });
+    // Both flanks cut back by a smooth band 12 mm deep at y = −40 mm (a flank near the
+    // end of its life, README Fig. 8): the flange contact moves out past ±12 mm and the
+    // build widens the table, as most builds of a wear run do.
+    let worn_heights: Vec<f64> = wheel
+        .y_mm()
+        .iter()
+        .zip(wheel.z_mm())
+        .map(|(y, z)| z - 12.0 * (-((y + 40.0) / 5.0).powi(2)).exp())
+        .collect();
+    let worn = wheel
+        .with_heights(worn_heights)
+        .expect("the worn profile is valid");
+    c.bench_function("build_table worn flanges (widens to engage them)", |b| {
+        b.iter(|| {
+            build_table(
+                black_box(&worn),
+                black_box(&worn),
                 black_box(&rail),
                 &track,
                 &material,

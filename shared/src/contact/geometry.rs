@@ -290,38 +290,60 @@ pub fn build_table_with_report(
 ) -> Result<(WheelsetContactTable, GeometryReport), GeometryError> {
     let mut settings = settings.clone();
     let settings = &mut settings;
+    check_inputs(left_wheel, right_wheel, rail, track, settings)?;
+    let solver = Solver::new(left_wheel, right_wheel, rail, track, material, settings)?;
+    // Shifts are `origin + j·step` for whole j, the same numbers in every round, and each
+    // solve starts from the roll of its neighbour on the centre's side: a widening keeps
+    // the samples it has (they are the solves it would repeat) and marches on outwards.
+    let origin_mm = settings.first_shift_mm;
+    let step_mm = settings.step_mm;
+    let count = |first: f64, last: f64| ((last - first) / step_mm + 1e-9).floor() as usize + 1;
+    let centred = solver.solve(0.0, 0.0)?;
+    // Solved (uncentred) samples and the index j of the first one.
+    let mut solved: Vec<WheelsetContactState> = Vec::new();
+    let mut j_first: i64 = 0;
     loop {
-        check_inputs(left_wheel, right_wheel, rail, track, settings)?;
-        let solver = Solver::new(left_wheel, right_wheel, rail, track, material, settings)?;
-        let n = ((settings.last_shift_mm - settings.first_shift_mm) / settings.step_mm + 1e-9)
-            .floor() as usize
-            + 1;
-        let centred = solver.solve(0.0, 0.0)?;
+        if !solved.is_empty() {
+            check_inputs(left_wheel, right_wheel, rail, track, settings)?;
+        }
+        let n = count(settings.first_shift_mm, settings.last_shift_mm);
+        let j0 = -(((origin_mm - settings.first_shift_mm) / step_mm).round() as i64);
+        let shift = |j: i64| origin_mm + j as f64 * step_mm;
         let mut states = vec![WheelsetContactState::default(); n];
-        // March outwards from the centre so every solve starts from its neighbour's roll.
-        let i0 = ((0.0 - settings.first_shift_mm) / settings.step_mm)
-            .round()
-            .clamp(0.0, (n - 1) as f64) as usize;
-        let mut phi = centred.roll_rad;
-        for (i, slot) in states.iter_mut().enumerate().skip(i0) {
-            let s = settings.first_shift_mm + i as f64 * settings.step_mm;
-            let st = solver.solve(s, phi)?;
+        let kept = (j_first - j0).max(0) as usize;
+        // Each march starts from its neighbour's roll: outwards from the centre, or for a
+        // widened table outwards from the ends of the kept samples.
+        let (up_from, down_from, phi_up, phi_down) = match (solved.first(), solved.last()) {
+            (Some(first), Some(last)) if kept + solved.len() <= n => {
+                states[kept..kept + solved.len()].clone_from_slice(&solved);
+                (kept + solved.len(), kept, last.roll_rad, first.roll_rad)
+            }
+            _ => {
+                let i0 = ((0.0 - settings.first_shift_mm) / step_mm)
+                    .round()
+                    .clamp(0.0, (n - 1) as f64) as usize;
+                (i0, i0, centred.roll_rad, centred.roll_rad)
+            }
+        };
+        let mut phi = phi_up;
+        for (i, slot) in states.iter_mut().enumerate().skip(up_from) {
+            let st = solver.solve(shift(j0 + i as i64), phi)?;
             phi = st.roll_rad;
             *slot = st;
         }
-        phi = centred.roll_rad;
-        for i in (0..i0).rev() {
-            let s = settings.first_shift_mm + i as f64 * settings.step_mm;
-            let st = solver.solve(s, phi)?;
+        phi = phi_down;
+        for i in (0..down_from).rev() {
+            let st = solver.solve(shift(j0 + i as i64), phi)?;
             phi = st.roll_rad;
             states[i] = st;
         }
+        solved.clone_from(&states);
+        j_first = j0;
         for st in &mut states {
             st.rise_mm -= centred.rise_mm;
         }
         let report = report(&states, settings);
-        let table =
-            WheelsetContactTable::from_samples(settings.first_shift_mm, settings.step_mm, states)?;
+        let table = WheelsetContactTable::from_samples(settings.first_shift_mm, step_mm, states)?;
         match widened(&table, settings) {
             Some(wider) => *settings = wider,
             None => return Ok((table, report)),
@@ -355,9 +377,9 @@ fn widened(table: &WheelsetContactTable, settings: &TableSettings) -> Option<Tab
     if shortfall <= 0.0 || grow <= 0.0 {
         return None;
     }
-    // Whole steps on both sides: the inner samples are the same solves (to the rounding
-    // of their shifts), and a symmetric table stays symmetric (its swapped wheelset is
-    // still its mirror image).
+    // Whole steps on both sides: the inner samples stay on the grid (the build keeps
+    // them), and a symmetric table stays symmetric (its swapped wheelset is still its
+    // mirror image).
     let k = (grow / settings.step_mm).ceil();
     Some(TableSettings {
         first_shift_mm: settings.first_shift_mm - k * settings.step_mm,
@@ -570,7 +592,7 @@ impl TrackRail {
     }
 
     /// Height and slope dZ/dY at track Y of the right rail.
-    #[inline]
+    #[inline(always)]
     fn eval(&self, y_track: f64) -> (f64, f64) {
         self.z.eval2(y_track - self.offset_mm)
     }
@@ -687,7 +709,7 @@ impl<'a> Solver<'a> {
     }
 
     /// Places wheel point y_w for shift s, roll φ and yaw ψ (centre height 0).
-    #[inline]
+    #[inline(always)]
     fn place(
         &self,
         w: &WheelSide,
@@ -724,7 +746,7 @@ impl<'a> Solver<'a> {
     }
 
     /// Rail height and slope under track Y for a side (left rail mirrored).
-    #[inline]
+    #[inline(always)]
     fn rail_at(&self, sign: f64, y: f64) -> Option<(f64, f64)> {
         let (lo, hi) = self.track_rail.y_range();
         let yr = sign * y;
@@ -735,11 +757,44 @@ impl<'a> Solver<'a> {
         Some((z, sign * dz))
     }
 
-    #[inline]
+    #[inline(always)]
     fn gap(&self, w: &WheelSide, s: f64, sp: f64, cp: f64, yaw: f64, y_w: f64) -> f64 {
         let p = self.place(w, s, sp, cp, yaw, y_w);
         match self.rail_at(w.sign, p.y) {
             Some((zr, _)) => p.z - zr,
+            None => f64::INFINITY,
+        }
+    }
+
+    /// Track (Y, Z) of wheel profile node k. Without yaw the wheel's height there is the
+    /// grid value the spline passes through, read instead of evaluated: the scans of
+    /// every table sample visit each node of both wheels.
+    #[inline]
+    fn node_point(
+        &self,
+        w: &WheelSide,
+        s: f64,
+        sp: f64,
+        cp: f64,
+        yaw: f64,
+        k: usize,
+    ) -> (f64, f64) {
+        let y_w = w.profile.y0_mm() + k as f64 * w.profile.dy_mm();
+        if yaw != 0.0 {
+            let p = self.place(w, s, sp, cp, yaw, y_w);
+            return (p.y, p.z);
+        }
+        let r = w.r0_mm + w.profile.z_mm()[k];
+        let (u, v) = (w.sign * (w.datum_mm + y_w), -r);
+        (s + u * cp - v * sp, u * sp + v * cp)
+    }
+
+    /// [`Self::gap`] at wheel profile node k.
+    #[inline]
+    fn gap_at_node(&self, w: &WheelSide, s: f64, sp: f64, cp: f64, yaw: f64, k: usize) -> f64 {
+        let (y, z) = self.node_point(w, s, sp, cp, yaw, k);
+        match self.rail_at(w.sign, y) {
+            Some((zr, _)) => z - zr,
             None => f64::INFINITY,
         }
     }
@@ -765,7 +820,7 @@ impl<'a> Solver<'a> {
                 let k_hi = ((w.tread_hi - y0) / dy).floor() as usize;
                 let mut best = (f64::INFINITY, k_lo);
                 for k in k_lo..=k_hi {
-                    let g = self.gap(w, s, sp, cp, yaw, y0 + k as f64 * dy);
+                    let g = self.gap_at_node(w, s, sp, cp, yaw, k);
                     if g < best.0 {
                         best = (g, k);
                     }
@@ -959,7 +1014,11 @@ impl<'a> Solver<'a> {
         let k_hi = ((w.tread_lo - y0) / dy).floor() as usize;
         let mut best = (f64::INFINITY, k_lo);
         for k in k_lo..=k_hi {
-            let g = lateral(y0 + k as f64 * dy);
+            let (y, z) = self.node_point(w, s, sp, cp, yaw, k);
+            let g = match self.track_rail.gauge_y_at(z + h) {
+                Some(yg) => yg - w.sign * y,
+                None => f64::INFINITY,
+            };
             if g < best.0 {
                 best = (g, k);
             }
@@ -1484,15 +1543,26 @@ mod tests {
         let (lo, hi) = (wide.states()[0], wide.states()[wide.states().len() - 1]);
         assert!(hi.right_flange.gap_mm <= -3.0, "{}", hi.right_flange.gap_mm);
         assert!(lo.left_flange.gap_mm <= -3.0, "{}", lo.left_flange.gap_mm);
-        // Inside the old range it is the same table, sample for sample (to the rounding
-        // of the shifts, first + i·step on the two grids).
+        // Inside the old range the widening keeps the samples it has solved, bit for bit.
         let k = ((-12.0 - wide.first_shift_mm()) / wide.step_mm()).round() as usize;
-        for (a, b) in wide.states()[k..].iter().zip(kept.states()) {
+        assert_eq!(&wide.states()[k..k + kept.states().len()], kept.states());
+        // And the samples it adds are those of a table built over the wide range at once
+        // (to the rounding of the shifts, origin + j·step against first + i·step).
+        let direct = build(&TableSettings {
+            first_shift_mm: wide.first_shift_mm(),
+            last_shift_mm: last,
+            flange_engagement_mm: 0.0,
+            ..TableSettings::default()
+        });
+        assert_eq!(direct.states().len(), wide.states().len());
+        for (a, b) in wide.states().iter().zip(direct.states()) {
             for (x, y) in [
                 (a.right.wheel_y_mm, b.right.wheel_y_mm),
                 (a.left.rolling_radius_mm, b.left.rolling_radius_mm),
                 (a.right_flange.gap_mm, b.right_flange.gap_mm),
+                (a.left_flange.gap_mm, b.left_flange.gap_mm),
                 (a.roll_rad * 1e3, b.roll_rad * 1e3),
+                (a.rise_mm, b.rise_mm),
             ] {
                 assert!((x - y).abs() < 1e-6, "{x} vs {y}");
             }

@@ -49,7 +49,9 @@ impl GridSpline {
     }
 
     /// Value, first and second derivative at `x`.
-    #[inline]
+    // Always inlined: the table build's searches use one or two of the three, which
+    // leaves the rest dead only once inlined (as a call it was 11 % of a realization).
+    #[inline(always)]
     pub fn eval3(&self, x: f64) -> (f64, f64, f64) {
         let (k, t) = self.locate(x);
         let h = self.h;
@@ -63,13 +65,13 @@ impl GridSpline {
     }
 
     /// Value and first derivative at `x`.
-    #[inline]
+    #[inline(always)]
     pub fn eval2(&self, x: f64) -> (f64, f64) {
         let (v, d, _) = self.eval3(x);
         (v, d)
     }
 
-    #[inline]
+    #[inline(always)]
     pub fn value(&self, x: f64) -> f64 {
         self.eval3(x).0
     }
