@@ -76,9 +76,8 @@ pub struct SimulateArgs {
 /// The study and line a command runs on.
 pub fn load(source: &LineArgs, line_mode: bool) -> Result<(Study, Option<Scenario>, Vec<Section>)> {
     let scenario = match (&source.scenario, line_mode) {
-        (Some(s), _) => {
-            Some(Scenario::from_name_or_path(s).with_context(|| format!("scenario {s}"))?)
-        }
+        // Its errors name the file already.
+        (Some(s), _) => Some(Scenario::from_name_or_path(s)?),
         (None, false) => Some(Scenario::paper()),
         (None, true) => None,
     };
