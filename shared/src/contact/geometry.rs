@@ -784,7 +784,11 @@ impl<'a> Solver<'a> {
             let p = self.place(w, s, sp, cp, yaw, y_w);
             return (p.y, p.z);
         }
-        let r = w.r0_mm + w.profile.z_mm()[k];
+        let f = match w.profile.z_mm().get(k) {
+            Some(&z) => z,
+            None => w.profile.height_at(y_w),
+        };
+        let r = w.r0_mm + f;
         let (u, v) = (w.sign * (w.datum_mm + y_w), -r);
         (s + u * cp - v * sp, u * sp + v * cp)
     }
