@@ -678,7 +678,9 @@ impl SmoothingBoundSteps {
              of {steps} steps; {}",
             self.count,
             if self.worse_than_before == 0 {
-                "each left the profile no more incompatible than before its step"
+                "each left the profile no more incompatible than it was at the same \
+                 elements before its step (wear only removes material, so it cannot undo \
+                 older curvature where the band spreads)"
             } else {
                 "some left the profile more incompatible than before their step \
                  (raise smoothing.max_rounds, or see the steps' smoothing_bound_hit)"

@@ -122,8 +122,10 @@ pub struct SmoothingReport {
     pub max_excess_curvature_per_mm: f64,
     /// (mass after − mass before) / mass before of the wear depth (ρ·Σ2πrΔrΔy).
     pub mass_change_rel: f64,
-    /// Largest curvature excess the pre-step profile already had at the elements worn in
-    /// this step, 1/mm: what a step's wear cannot undo (it only removes material).
+    /// Largest curvature excess the pre-step profile already had at the elements checked
+    /// at the end (those worn in this step, their neighbours, and those the arc push
+    /// spread the band onto), 1/mm: what a step's wear cannot undo (it only removes
+    /// material). Compare `max_excess_curvature_per_mm` with it.
     pub pre_step_excess_curvature_per_mm: f64,
 }
 
@@ -289,7 +291,6 @@ pub fn smooth_wear_depth(
         ));
     }
     let mut lim = limits(design_curvature_per_mm, depth_mm, rail_curvature_per_mm);
-    let pre_step_excess = max_excess(z_before_mm, &vec![0.0; n], &lim, dy_mm);
     let tol = settings.curvature_tolerance_per_mm;
     let lambda = settings.spline_length_mm.powi(4) / dy_mm;
     let mut rounds = 0;
@@ -323,6 +324,10 @@ pub fn smooth_wear_depth(
         }
     }
     let compatible = excess <= tol;
+    // Over the elements checked at the end: the push adds those it spreads the band onto,
+    // and one of them may carry an older kink that a step's wear cannot undo (the push
+    // lifts an element by no more than this step's depth there).
+    let pre_step_excess = max_excess(z_before_mm, &vec![0.0; n], &lim, dy_mm);
     Ok((
         d.clone(),
         SmoothingReport {
@@ -546,6 +551,47 @@ mod tests {
                 qts(&s, k)
             );
         }
+    }
+
+    #[test]
+    fn the_pre_step_excess_covers_the_elements_the_band_spreads_onto() {
+        // An older kink (a 0.05 mm dip at element 69, valley curvature 0.1/mm) four
+        // elements past a 0.5 mm deep band worn at 55..=65: not among the elements the
+        // step wore or their neighbours, but the push spreads the band onto it, so the
+        // final check looks at it, and what the profile had there before the step must
+        // count as the pre-step excess (it counted 0, and the report called a step that
+        // never touched the kink worse than before).
+        let design = valley_curvatures_per_mm(&tread(121), 1.0);
+        let mut z = tread(121);
+        z[69] -= 0.05;
+        let mut depth = vec![0.0; 121];
+        for x in &mut depth[55..=65] {
+            *x = 0.5;
+        }
+        let kappa = vec![1.0 / 300.0; 121];
+        let radius: Vec<f64> = z.iter().map(|x| 460.0 + x).collect();
+        let initial = limits(&design, &depth, &kappa);
+        assert!(
+            initial[69].is_none(),
+            "the kink lies outside the worn elements"
+        );
+        let kink = valley_curvature(&z, 69, 1.0) - 1.0 / 300.0;
+        assert!(kink > 0.09, "{kink}");
+        let (_, rep) = smooth_wear_depth(
+            &z,
+            &depth,
+            &kappa,
+            &design,
+            &radius,
+            1.0,
+            &SmoothingSettings::default(),
+        )
+        .unwrap();
+        assert!(
+            (rep.pre_step_excess_curvature_per_mm - kink).abs() < 1e-9,
+            "{rep:?} vs the kink's {kink}"
+        );
+        assert!(rep.compatible, "{rep:?}");
     }
 
     #[test]
