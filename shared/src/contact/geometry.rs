@@ -760,8 +760,26 @@ impl<'a> Solver<'a> {
     #[inline(always)]
     fn gap(&self, w: &WheelSide, s: f64, sp: f64, cp: f64, yaw: f64, y_w: f64) -> f64 {
         let p = self.place(w, s, sp, cp, yaw, y_w);
-        match self.rail_at(w.sign, p.y) {
-            Some((zr, _)) => p.z - zr,
+        self.vertical_gap(w, p.y, p.z)
+    }
+
+    /// Vertical gap of a wheel point placed at track (y, z) above its rail (infinite
+    /// beyond the rail).
+    #[inline(always)]
+    fn vertical_gap(&self, w: &WheelSide, y: f64, z: f64) -> f64 {
+        match self.rail_at(w.sign, y) {
+            Some((zr, _)) => z - zr,
+            None => f64::INFINITY,
+        }
+    }
+
+    /// Horizontal distance from a wheel point placed at track (y, z) to its rail's gauge
+    /// side, the wheelset at height h (infinite where the gauge side does not reach).
+    #[inline(always)]
+    fn gauge_clearance(&self, w: &WheelSide, y: f64, z: f64, h: f64) -> f64 {
+        // Gauge side of this side's rail, in the right rail's mirror frame.
+        match self.track_rail.gauge_y_at(z + h) {
+            Some(yg) => yg - w.sign * y,
             None => f64::INFINITY,
         }
     }
@@ -797,10 +815,7 @@ impl<'a> Solver<'a> {
     #[inline]
     fn gap_at_node(&self, w: &WheelSide, s: f64, sp: f64, cp: f64, yaw: f64, k: usize) -> f64 {
         let (y, z) = self.node_point(w, s, sp, cp, yaw, k);
-        match self.rail_at(w.sign, y) {
-            Some((zr, _)) => z - zr,
-            None => f64::INFINITY,
-        }
+        self.vertical_gap(w, y, z)
     }
 
     /// Lowest vertical gap of the tread part: (y_w, gap, d gap/dφ). With `near` (the
@@ -1006,11 +1021,7 @@ impl<'a> Solver<'a> {
         };
         let lateral = |y_w: f64| -> f64 {
             let pl = self.place(w, s, sp, cp, yaw, y_w);
-            // Gauge side of this side's rail, in the right rail's mirror frame.
-            match self.track_rail.gauge_y_at(pl.z + h) {
-                Some(yg) => yg - w.sign * pl.y,
-                None => f64::INFINITY,
-            }
+            self.gauge_clearance(w, pl.y, pl.z, h)
         };
         let p = w.profile;
         let (dy, y0) = (p.dy_mm(), p.y0_mm());
@@ -1019,10 +1030,7 @@ impl<'a> Solver<'a> {
         let mut best = (f64::INFINITY, k_lo);
         for k in k_lo..=k_hi {
             let (y, z) = self.node_point(w, s, sp, cp, yaw, k);
-            let g = match self.track_rail.gauge_y_at(z + h) {
-                Some(yg) => yg - w.sign * y,
-                None => f64::INFINITY,
-            };
+            let g = self.gauge_clearance(w, y, z, h);
             if g < best.0 {
                 best = (g, k);
             }
