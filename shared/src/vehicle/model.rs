@@ -48,7 +48,8 @@
 //! terms) and solves (M + dt·C + dt²·K)·Δv = dt·(F − dt·K·v): L-stable for every stiff
 //! mode. The forces F are evaluated every step; the block matrices and their
 //! factorisation are kept for up to `jacobian_refresh_s` (20 ms, 16 steps) and made afresh
-//! at once when a flange or a bump stop engages or lets go. Between refreshes this is a
+//! at once when a flange or a bump stop engages or lets go (the tread contacts'
+//! linearisation is computed only by the evaluations that feed a refresh). Between refreshes this is a
 //! W-method (linearly implicit Euler with an approximate Jacobian): still first order and
 //! stable, because between contact changes the creep coefficients (∝ N^⅔), saturation and
 //! table slopes drift by a few per cent, not the factor 2 that would let a stiff mode
@@ -812,7 +813,7 @@ impl<'a> VehicleModel<'a> {
     /// Evaluates all forces at `st` (vehicle at `s_m` along the section) into the scratch,
     /// assembles the block Jacobians and fills `out`.
     #[inline(always)] // into the processor-specific clones of a section run
-    fn evaluate(&mut self, st: &VehicleState, s_m: f64, out: &mut StepContacts) {
+    fn evaluate(&mut self, st: &VehicleState, s_m: f64, out: &mut StepContacts, linearize: bool) {
         self.force = [0.0; N_DOF];
         self.lin.bump_n_per_m = [0.0; 2];
         self.lin.flange_active = 0;
@@ -899,12 +900,19 @@ impl<'a> VehicleModel<'a> {
 
         // Wheel–rail contact and torques.
         for w in 0..4 {
-            self.wheelset_contact(st, s_m, w, out);
+            self.wheelset_contact(st, s_m, w, out, linearize);
         }
     }
 
     #[inline(always)] // into the processor-specific clones of a section run
-    fn wheelset_contact(&mut self, st: &VehicleState, s_m: f64, w: usize, out: &mut StepContacts) {
+    fn wheelset_contact(
+        &mut self,
+        st: &VehicleState,
+        s_m: f64,
+        w: usize,
+        out: &mut StepContacts,
+        linearize: bool,
+    ) {
         let vel = self.speed_m_per_s;
         let kappa = self.curvature_per_m;
         let r0 = self.r0_m;
@@ -1098,25 +1106,27 @@ impl<'a> VehicleModel<'a> {
 
             // Linearised creep (assembled on refresh): C = V·sat·Aᵀ·Fm·A, K from the
             // positional creepages, and the gravitational stiffness.
-            let g = self.shear_modulus_pa;
-            let ab = a_m * b_m;
-            let sab = ab.sqrt();
-            let local =
-                |row: [(usize, f64); 2]| [(loc(row[0].0), row[0].1), (loc(row[1].0), row[1].1)];
-            self.lin.tread[2 * w + side] = TreadLinearization {
-                a_rows: [local(a_rows[0]), local(a_rows[1]), local(a_rows[2])],
-                vel_sat: vel * cf.saturation,
-                f11: g * ab * tc.c11,
-                f22: g * ab * tc.c22,
-                f23: g * ab * sab * tc.c23,
-                f33: g * ab * ab * tc.c33,
-                dxi_ds: -slopes.radius[side] * inv_r0,
-                gravitational_n_per_m: sg * q_tread * slopes.tan_angle_per_mm[side] * 1e3,
-                wheelset: loc(iy),
-                yaw: loc(ipsi),
-                rails: [loc(ir[0]), loc(ir[1])],
-                side,
-            };
+            if linearize {
+                let g = self.shear_modulus_pa;
+                let ab = a_m * b_m;
+                let sab = ab.sqrt();
+                let local =
+                    |row: [(usize, f64); 2]| [(loc(row[0].0), row[0].1), (loc(row[1].0), row[1].1)];
+                self.lin.tread[2 * w + side] = TreadLinearization {
+                    a_rows: [local(a_rows[0]), local(a_rows[1]), local(a_rows[2])],
+                    vel_sat: vel * cf.saturation,
+                    f11: g * ab * tc.c11,
+                    f22: g * ab * tc.c22,
+                    f23: g * ab * sab * tc.c23,
+                    f33: g * ab * ab * tc.c33,
+                    dxi_ds: -slopes.radius[side] * inv_r0,
+                    gravitational_n_per_m: sg * q_tread * slopes.tan_angle_per_mm[side] * 1e3,
+                    wheelset: loc(iy),
+                    yaw: loc(ipsi),
+                    rails: [loc(ir[0]), loc(ir[1])],
+                    side,
+                };
+            }
             // Lateral component of the normal force: +N·sin δ on the left wheel,
             // −N·sin δ on the right (towards the track centre), reaction on the rail.
             let f_n = -sg * normal * sd;
@@ -1161,12 +1171,18 @@ impl<'a> VehicleModel<'a> {
     #[inline(always)] // into the processor-specific clones of a section run
     pub fn step(&mut self, st: &mut VehicleState, s_m: f64, out: &mut StepContacts) {
         let dt = self.settings.time_step_s;
-        self.evaluate(st, s_m, out);
+        // The tread linearisation is made only for a refresh: one is due by age or step
+        // length before the evaluation, or by a change of the contact set it finds (rare:
+        // then the evaluation is repeated, to the same bits, with the linearisation).
+        let aged = !(self.factor_dt_s == dt
+            && (self.factor_age as f64) * dt < self.settings.jacobian_refresh_s - 0.5 * dt);
+        self.evaluate(st, s_m, out, aged);
         let contacts = self.lin.contact_set();
-        let fresh = self.factor_dt_s == dt
-            && self.factor_contacts == contacts
-            && (self.factor_age as f64) * dt < self.settings.jacobian_refresh_s - 0.5 * dt;
-        if !fresh {
+        let refresh = aged || self.factor_contacts != contacts;
+        if refresh {
+            if !aged {
+                self.evaluate(st, s_m, out, true);
+            }
             self.assemble_jacobians();
             for (b, &o) in BLOCK_START.iter().enumerate() {
                 self.factors[b].factor(&self.k_blk[b], &self.c_blk[b], block_of(&self.mass, o), dt);
@@ -1216,7 +1232,7 @@ impl<'a> VehicleModel<'a> {
     /// rail springs; the flange connection counts among the lateral forces).
     pub fn energy_of(&mut self, st: &VehicleState, s_m: f64) -> f64 {
         let mut scratch = StepContacts::default();
-        self.evaluate(st, s_m, &mut scratch);
+        self.evaluate(st, s_m, &mut scratch, false);
         self.mechanical_energy(st)
     }
 
@@ -1710,7 +1726,7 @@ mod tests {
         let section = tight_curve();
         let (mut m, st) = flanging_model_state(&table, &irr, &section);
         let mut out = StepContacts::default();
-        m.evaluate(&st, 70.0, &mut out);
+        m.evaluate(&st, 70.0, &mut out, true);
         m.assemble_jacobians();
         for b in 0..2 {
             for &i in &GROUP[0] {
@@ -1769,13 +1785,58 @@ mod tests {
     }
 
     #[test]
+    fn a_refresh_between_ages_assembles_the_linearisation_of_its_own_state() {
+        // Evaluations skip the tread linearisation unless a refresh is due by age; a
+        // contact change between ages must still assemble the state's own one (a stale
+        // one would hold the creep terms of up to 16 steps before).
+        // Wheelsets thrown onto their flanges on irregular straight track let go one by
+        // one and touch again.
+        let table = fixtures::coned_table(0.05);
+        let irr = Irregularity::generate(3, 600.0, &Default::default()).unwrap();
+        let straight = Section {
+            radius_m: None,
+            ..tight_curve()
+        };
+        let mut m = model_on(&table, &irr, &straight);
+        let mut fresh = model_on(&table, &irr, &straight);
+        let mut st = VehicleState::default();
+        for w in 0..4 {
+            st.q[wheelset_dof(w)] = 8e-3 + 0.5e-3 * w as f64;
+        }
+        let mut out = StepContacts::default();
+        let ds = m.speed_m_per_s() * m.time_step_s();
+        let mut s = 10.0;
+        let (mut between_ages, mut aged) = (0, 0);
+        for _ in 0..4000 {
+            let before = st.clone();
+            let (refreshes, age) = (m.jacobian_refreshes(), m.factor_age);
+            m.step(&mut st, s, &mut out);
+            if m.jacobian_refreshes() > refreshes {
+                fresh.evaluate(&before, s, &mut out, true);
+                fresh.assemble_jacobians();
+                assert_eq!((m.k_blk, m.c_blk), (fresh.k_blk, fresh.c_blk), "at {s} m");
+                if (age as f64) * m.time_step_s() < m.settings.jacobian_refresh_s - 1e-9 {
+                    between_ages += 1;
+                } else {
+                    aged += 1;
+                }
+            }
+            s += ds;
+        }
+        assert!(
+            between_ages >= 2 && aged >= 100,
+            "refreshes by contact change {between_ages}, by age {aged}"
+        );
+    }
+
+    #[test]
     fn structured_block_solve_equals_dense_elimination() {
         let table = fixtures::coned_table(0.05);
         let irr = Irregularity::generate(3, 600.0, &Default::default()).unwrap();
         let section = tight_curve();
         let (mut m, st) = flanging_model_state(&table, &irr, &section);
         let mut out = StepContacts::default();
-        m.evaluate(&st, 70.0, &mut out);
+        m.evaluate(&st, 70.0, &mut out, true);
         m.assemble_jacobians();
         let dt = m.time_step_s();
         for (b, &o) in BLOCK_START.iter().enumerate() {
