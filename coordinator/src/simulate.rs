@@ -41,6 +41,12 @@ pub struct LineArgs {
     /// computes every load every step, at twice the section runs on a curvy line).
     #[arg(long)]
     pub reuse_tolerance_mm: Option<f64>,
+    /// Stop each section kind's run at the early stop's tolerance of its own wear rate
+    /// only, also where it wears far less than the step's mean (the default stops those,
+    /// e.g. straight track, against the mean rate: ≈ 20 % less simulated distance for
+    /// the paper realization; or the scenario's `sweep.early_stop_at_mean_rate`).
+    #[arg(long)]
+    pub early_stop_own_rate: bool,
     /// Threads for the section runs of one wear update (default: every core this
     /// process may use). The results are bit for bit the same for any count.
     #[arg(long)]
@@ -118,6 +124,9 @@ pub fn load(source: &LineArgs, line_mode: bool) -> Result<(Study, Option<Scenari
             }
             *target = mm;
         }
+    }
+    if source.early_stop_own_rate {
+        m.early_stop_at_mean_rate = false;
     }
     study.threads = match source.threads {
         Some(0) => bail!("--threads must be ≥ 1"),

@@ -89,6 +89,8 @@ pub struct DynamicsWearModel {
     seeds: BTreeMap<(SectionKind, Orientation), u64>,
     default_seed: u64,
     ends: BTreeMap<(SectionKind, Orientation), Continuation>,
+    /// Floor of the early stop's reference rate for the next load set, mg/m.
+    early_stop_floor_mg_per_m: f64,
     /// Threads for the section runs of one load set; none: in the caller's thread.
     pool: Option<rayon::ThreadPool>,
     /// Section runs and tables built so far (for benchmarks and reports).
@@ -127,6 +129,7 @@ impl DynamicsWearModel {
             seeds,
             default_seed,
             ends: BTreeMap::new(),
+            early_stop_floor_mg_per_m: 0.0,
             pool: None,
             section_runs: 0,
             tables_built: 0,
@@ -221,7 +224,11 @@ impl DynamicsWearModel {
     /// One run of `key`: continued from its previous run when the settings ask for it,
     /// else from the steady curving state.
     fn run(&self, input: &SectionInput<'_>, key: &LoadKey) -> Result<SectionRun, SectionError> {
-        let section = &self.settings.section;
+        let mut section = self.settings.section;
+        section.convergence_floor_mg_per_m = section
+            .convergence_floor_mg_per_m
+            .max(self.early_stop_floor_mg_per_m);
+        let section = &section;
         if self.settings.continue_from_previous {
             run_section_on_track(
                 input,
@@ -381,6 +388,14 @@ impl SectionWearModel for DynamicsWearModel {
         self.forward = None;
         self.reversed = None;
         Ok(())
+    }
+
+    fn set_early_stop_floor(&mut self, mg_per_m: f64) {
+        self.early_stop_floor_mg_per_m = if mg_per_m.is_finite() {
+            mg_per_m.max(0.0)
+        } else {
+            0.0
+        };
     }
 
     fn wear_load(

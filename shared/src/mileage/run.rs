@@ -30,6 +30,12 @@ pub trait SectionWearModel {
     /// step): rebuild whatever depends on them (contact tables). Vehicle wheel order.
     fn set_profiles(&mut self, wheels: &[Profile]) -> Result<(), MileageError>;
 
+    /// The wear mass rate, mg/m, against which the following loads' early stops may
+    /// take their tolerance where a kind wears less (`MileageSettings::
+    /// early_stop_at_mean_rate`); 0: each run's own rate. Models that do not stop early
+    /// ignore it.
+    fn set_early_stop_floor(&mut self, _mg_per_m: f64) {}
+
     /// Wear loads per metre of a section kind seen in the direction of travel, run with
     /// the vehicle in `orientation`, returned in the vehicle's wheel order.
     fn wear_load(
@@ -84,6 +90,15 @@ pub struct MileageSettings {
     /// start loads), since a load held over several short updates is a coarse update
     /// again.
     pub reuse_tolerance_mm: f64,
+    /// Stop a section kind's run early once its wear rate has settled to the early
+    /// stop's tolerance of the larger of its own rate and the step's mean rate (the
+    /// distance-weighted mean over the step's kinds of their last computed loads);
+    /// default true. A kind that wears less than the mean then contributes at most
+    /// tolerance × mean × its length to the step's error, so all such kinds together
+    /// at most tolerance × the step's wear, and straight track stops after its
+    /// shortest sample instead of running to the cap with a relative tolerance on a
+    /// rate 100× below the curves'. False: every kind to its own rate.
+    pub early_stop_at_mean_rate: bool,
     /// Largest wear depth along the profile normal that one profile update may remove
     /// from any wheel, mm (default 0: no bound, every step is one update as in the
     /// paper). Above it the step is split: that share of the step's distance is worn,
@@ -129,6 +144,7 @@ impl Default for MileageSettings {
             density_kg_per_m3: WHEEL_STEEL_DENSITY_KG_PER_M3,
             nominal_radius_mm: 460.0,
             reuse_tolerance_mm: 0.1,
+            early_stop_at_mean_rate: true,
             max_update_depth_mm: 0.0,
             max_updates_per_step: 1024,
             update_tolerance_mm: 0.0,
@@ -453,6 +469,7 @@ pub fn wear_to_exhaustion(
     } else {
         settings.reuse_tolerance_mm
     };
+    let floor = settings.early_stop_at_mean_rate;
     // Length of the next error-controlled update, km.
     let mut update_km = settings.step_km;
     while !done(&tracker, settings) {
@@ -479,7 +496,8 @@ pub fn wear_to_exhaustion(
             } else {
                 rest
             };
-            let (mut step, fresh) = loads_of(model, &cache, &run, &current, share, reuse_mm)?;
+            let (mut step, fresh) =
+                loads_of(model, &cache, &run, &current, share, reuse_mm, floor)?;
             totals.computed += fresh.len();
             totals.reused += run.iter().filter(|t| t.metres > 0.0).count() - fresh.len();
             cache.extend(fresh);
@@ -503,8 +521,15 @@ pub fn wear_to_exhaustion(
             if control {
                 // The same update worn with the loads of the profiles it produced; they
                 // enter the cache only if the update is accepted.
-                let (end, end_loads) =
-                    loads_of(model, &cache, &run, &update.profiles, share, reuse_mm)?;
+                let (end, end_loads) = loads_of(
+                    model,
+                    &cache,
+                    &run,
+                    &update.profiles,
+                    share,
+                    reuse_mm,
+                    floor,
+                )?;
                 totals.computed += end_loads.len();
                 let err = 0.5 * depth_difference_mm(&current, &step, &end, settings);
                 let tol = settings.update_tolerance_mm;
@@ -766,6 +791,7 @@ fn loads_of(
     profiles: &[Profile],
     share: f64,
     reuse_mm: f64,
+    mean_rate_floor: bool,
 ) -> Result<(StepWear, Vec<(LoadKey, CachedLoad)>), MileageError> {
     let Some(first) = profiles.first() else {
         return Err(MileageError::NoWheels);
@@ -788,6 +814,11 @@ fn loads_of(
         Vec::new()
     } else {
         model.set_profiles(profiles)?;
+        model.set_early_stop_floor(if mean_rate_floor {
+            mean_cached_rate_mg_per_m(cache, run)
+        } else {
+            0.0
+        });
         model.wear_loads(&wanted)?
     };
     if computed.len() != wanted.len() {
@@ -822,6 +853,21 @@ fn loads_of(
         })
         .collect();
     Ok((step, fresh))
+}
+
+/// Distance-weighted mean wear mass rate of the lengths `run` over the kinds that have
+/// loads in `cache` (their last computed ones, whatever the profiles have moved since),
+/// mg/m of vehicle travel; 0 where none has.
+fn mean_cached_rate_mg_per_m(cache: &BTreeMap<LoadKey, CachedLoad>, run: &[TravelLength]) -> f64 {
+    let (mut mass, mut metres) = (0.0, 0.0);
+    for t in run.iter().filter(|t| t.metres > 0.0) {
+        if let Some(c) = cache.get(&(t.kind, t.orientation)) {
+            let rate: f64 = c.loads.wear_mg_per_m.iter().flatten().sum();
+            mass += rate * t.metres;
+            metres += t.metres;
+        }
+    }
+    if metres > 0.0 { mass / metres } else { 0.0 }
 }
 
 /// Rejections in a row after which an error-controlled update is taken anyway (and

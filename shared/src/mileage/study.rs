@@ -73,6 +73,7 @@ impl Study {
             max_update_depth_mm: s.sweep.max_update_depth_mm,
             update_tolerance_mm: s.sweep.update_tolerance_mm,
             reuse_tolerance_mm: s.sweep.reuse_tolerance_mm,
+            early_stop_at_mean_rate: s.sweep.early_stop_at_mean_rate,
             distance_cap_km: s.sweep.distance_cap_km,
             snapshot_km: s.sweep.snapshot_km.clone(),
             limits: s.limits,
@@ -591,38 +592,54 @@ mod tests {
         assert!(mf > ms, "s_x = 5 MN/m: {mf} km vs {ms} km");
     }
 
-    /// Pairs of runs, naive loop (every load recomputed every step) against the
-    /// default load reuse: (relative difference of μ, section runs naive, section runs
-    /// reusing) per (line, step length, seed) case, on all cores.
-    fn reuse_pairs(cases: &[(&[Section], f64, u64)]) -> Vec<(f64, usize, usize)> {
-        let reusing = Study::default();
-        assert_eq!(
-            reusing.mileage.reuse_tolerance_mm, 0.1,
-            "the published value"
-        );
-        let s = reusing.vehicle_stiffness_mn_per_m();
+    /// Pairs of runs, a reference study against the default one: (relative difference
+    /// of μ, cost of the reference, cost of the default) per (line, step length, seed)
+    /// case, on all cores. `reference` makes the reference from the default study.
+    fn pairs_against_default(
+        cases: &[(&[Section], f64, u64)],
+        reference: impl Fn(&mut Study) + Sync,
+    ) -> Vec<(f64, RunCost, RunCost)> {
+        let default = Study::default();
+        let s = default.vehicle_stiffness_mn_per_m();
         on_all_cores(cases, |&(line, km, seed)| {
-            let mut f = reusing.clone();
+            let mut f = default.clone();
             f.mileage.step_km = km;
             let mut n = f.clone();
-            n.mileage.reuse_tolerance_mm = 0.0;
+            reference(&mut n);
             let (rn, cn) = n.run_line(line, s, seed).unwrap();
             let (rf, cf) = f.run_line(line, s, seed).unwrap();
             let (mn, mf) = (rn.mileage_km.unwrap(), rf.mileage_km.unwrap());
-            (mf / mn - 1.0, cn.section_runs, cf.section_runs)
+            (mf / mn - 1.0, cn, cf)
         })
     }
 
-    /// Asserts that the pairs' mean difference of μ is under 2 % and that reuse spared
-    /// more than `spared` of the section runs.
-    fn assert_reuse_keeps_the_mileage(pairs: &[(f64, usize, usize)], spared: f64) {
+    /// Pairs of runs, naive loop (every load recomputed every step) against the
+    /// default load reuse.
+    fn reuse_pairs(cases: &[(&[Section], f64, u64)]) -> Vec<(f64, RunCost, RunCost)> {
+        assert_eq!(
+            Study::default().mileage.reuse_tolerance_mm,
+            0.1,
+            "the published value"
+        );
+        pairs_against_default(cases, |n| n.mileage.reuse_tolerance_mm = 0.0)
+    }
+
+    /// Asserts that the pairs' mean difference of μ is under 2 % and that the default
+    /// spared more than `spared` of the reference's `cost`.
+    fn assert_the_mileage_is_kept(
+        pairs: &[(f64, RunCost, RunCost)],
+        cost: impl Fn(&RunCost) -> f64,
+        spared: f64,
+    ) {
         let n = pairs.len() as f64;
         let mean = pairs.iter().map(|p| p.0).sum::<f64>() / n;
         let sd = (pairs.iter().map(|p| (p.0 - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
-        let (runs_naive, runs_reusing) = pairs.iter().fold((0, 0), |(a, b), p| (a + p.1, b + p.2));
+        let (reference, default) = pairs
+            .iter()
+            .fold((0.0, 0.0), |(a, b), p| (a + cost(&p.1), b + cost(&p.2)));
         assert!(
-            (runs_reusing as f64) < (1.0 - spared) * runs_naive as f64,
-            "section runs {runs_reusing} reusing vs {runs_naive} naive"
+            default < (1.0 - spared) * reference,
+            "cost {default} by default vs {reference} for the reference"
         );
         let diffs: Vec<String> = pairs
             .iter()
@@ -635,6 +652,10 @@ mod tests {
             100.0 * sd / n.sqrt(),
             diffs.join(" ")
         );
+    }
+
+    fn assert_reuse_keeps_the_mileage(pairs: &[(f64, RunCost, RunCost)], spared: f64) {
+        assert_the_mileage_is_kept(pairs, |c| c.section_runs as f64, spared);
     }
 
     #[test]
@@ -665,6 +686,21 @@ mod tests {
         let cases: Vec<(&[Section], f64, u64)> =
             (1..=8).map(|seed| (line.as_slice(), 200.0, seed)).collect();
         assert_reuse_keeps_the_mileage(&reuse_pairs(&cases), 0.25);
+    }
+
+    #[test]
+    fn stopping_low_wear_kinds_at_the_mean_rate_on_the_built_in_line_moves_the_mileage_by_less_than_2_percent()
+     {
+        // The early stop against the step's mean wear rate (`early_stop_at_mean_rate`)
+        // against each kind's own rate, the built-in regional line at ΔS = 1500 km,
+        // seeds 0–3. Measured 2026-12-21: −0.5 / +1.5 / +0.3 / +2.3 %, mean +0.9 ± 0.6 %,
+        // sampled distance 391–406 km instead of 432–489 km. ~2 min on 2 cores.
+        assert!(Study::default().mileage.early_stop_at_mean_rate);
+        let line = regional_line();
+        let cases: Vec<(&[Section], f64, u64)> =
+            (0..4).map(|seed| (line.as_slice(), 1500.0, seed)).collect();
+        let pairs = pairs_against_default(&cases, |n| n.mileage.early_stop_at_mean_rate = false);
+        assert_the_mileage_is_kept(&pairs, |c| c.simulated_km, 0.08);
     }
 
     #[test]

@@ -15,13 +15,16 @@ pub enum ScenarioError {
         cause: std::io::Error,
     },
     /// TOML syntax, a value of the wrong type, or an unknown key.
-    #[error("{origin}: line {line}, column {column}{}: {message}", table.as_ref().map(|t| format!(" (in {t})")).unwrap_or_default())]
+    #[error("{origin}: line {line}, column {column}{}{}: {message}", table.as_ref().map(|t| format!(" (in {t})")).unwrap_or_default(), key.as_ref().map(|k| format!(", key `{k}`")).unwrap_or_default())]
     Parse {
         origin: String,
         line: usize,
         column: usize,
         /// The enclosing table header as written (`[sweep]`), when there is one.
         table: Option<String>,
+        /// The key whose value is wrong, when the error lies in a `key = value` line's
+        /// value.
+        key: Option<String>,
         message: String,
     },
     /// A value that parses but is not acceptable.

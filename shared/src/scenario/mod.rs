@@ -89,8 +89,9 @@ fn rejected(key: String, e: &dyn std::fmt::Display) -> Invalid {
 /// changes samples without changing the text): raised with every such change. 1 is
 /// every build before 2026-12-17's smoothing length of 4 mm (their physics hash was
 /// the bare canonical form); 2 is that length; 3 the load-reuse tolerance of 0.1 mm
-/// (was 0.02 mm).
-pub const MODEL_REVISION: u32 = 3;
+/// (was 0.02 mm); 4 the early stop against the step's mean wear rate
+/// (`sweep.early_stop_at_mean_rate`, 2026-12-21).
+pub const MODEL_REVISION: u32 = 4;
 
 fn is_default_smoothing(s: &SmoothingSettings) -> bool {
     *s == SmoothingSettings::default()
@@ -489,6 +490,12 @@ impl Scenario {
                 numerics.push_str(&format!("{key} = {value:?}\n"));
             }
         }
+        if sweep.early_stop_at_mean_rate == defaults.early_stop_at_mean_rate {
+            numerics.push_str(&format!(
+                "early_stop_at_mean_rate = {}\n",
+                sweep.early_stop_at_mean_rate
+            ));
+        }
         if let Some(at) = text.find("[sweep]\n") {
             text.insert_str(at + "[sweep]\n".len(), &numerics);
         }
@@ -546,11 +553,22 @@ fn parse_error(e: &toml::de::Error, text: &str, origin: &str) -> ScenarioError {
             let end = l.rfind(']').map(|i| i + 1).unwrap_or(l.len());
             l[..end].to_string()
         });
+    // A wrongly typed value: its span starts after the `=` of its own line.
+    let key = text[line_start..line_end]
+        .find('=')
+        .filter(|eq| line_start + eq < offset)
+        .map(|eq| text[line_start..line_start + eq].trim().to_string())
+        .filter(|k| {
+            !k.is_empty()
+                && k.chars()
+                    .all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.'))
+        });
     ScenarioError::Parse {
         origin: origin.to_string(),
         line,
         column,
         table,
+        key,
         message: e.message().trim().replace('\n', " "),
     }
 }

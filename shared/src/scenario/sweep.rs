@@ -73,6 +73,12 @@ pub struct SweepSpec {
         skip_serializing_if = "is_default_reuse_tolerance"
     )]
     pub reuse_tolerance_mm: f64,
+    /// A section kind's run stops early once its wear rate has settled to the early
+    /// stop's tolerance of the larger of its own rate and the step's mean rate (default
+    /// true, see `MileageSettings::early_stop_at_mean_rate`; false: of its own rate, as
+    /// builds before 2026-12-21 did).
+    #[serde(default = "default_true", skip_serializing_if = "is_true")]
+    pub early_stop_at_mean_rate: bool,
     /// Safety cap on a realization's distance, km (issue 4: 2 000 000 km).
     #[serde(default = "default_distance_cap_km")]
     pub distance_cap_km: f64,
@@ -111,6 +117,13 @@ fn default_reuse_tolerance_mm() -> f64 {
 fn is_default_reuse_tolerance(x: &f64) -> bool {
     *x == default_reuse_tolerance_mm()
 }
+fn default_true() -> bool {
+    true
+}
+// Absent and the default are the same scenario (and hash).
+fn is_true(x: &bool) -> bool {
+    *x
+}
 fn default_wear_step_km() -> f64 {
     1500.0
 }
@@ -148,6 +161,7 @@ impl Default for SweepSpec {
             max_update_depth_mm: 0.0,
             update_tolerance_mm: 0.0,
             reuse_tolerance_mm: default_reuse_tolerance_mm(),
+            early_stop_at_mean_rate: true,
             distance_cap_km: default_distance_cap_km(),
             seeds: default_seeds(),
             first_seed: 0,

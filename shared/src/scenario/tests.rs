@@ -731,3 +731,37 @@ fn a_contact_table_is_read_and_checked_and_left_out_of_the_hash_at_its_defaults(
     ];
     assert_table_rejects("contact", &cases, "conformal_share");
 }
+
+#[test]
+fn the_early_stop_against_the_mean_rate_can_be_switched_off_and_is_the_default() {
+    let line = "# early_stop_at_mean_rate = false ";
+    let off = Scenario::from_toml_str(&edited(line, "early_stop_at_mean_rate = false "), "p.toml")
+        .unwrap();
+    let study = crate::mileage::study::Study::from_scenario(&off).unwrap();
+    assert!(!study.mileage.early_stop_at_mean_rate);
+    assert_ne!(
+        off.hash_hex().unwrap(),
+        Scenario::paper().hash_hex().unwrap()
+    );
+    assert!(crate::mileage::MileageSettings::default().early_stop_at_mean_rate);
+    let paper = Scenario::paper();
+    assert!(
+        crate::mileage::study::Study::from_scenario(&paper)
+            .unwrap()
+            .mileage
+            .early_stop_at_mean_rate
+    );
+    // Writing the default is the same scenario; `scenario show --full` prints it.
+    let on = Scenario::from_toml_str(&edited(line, "early_stop_at_mean_rate = true "), "p.toml")
+        .unwrap();
+    assert_eq!(on.hash_hex().unwrap(), paper.hash_hex().unwrap());
+    let full = paper.to_full_toml_string().unwrap();
+    assert!(
+        full.contains("\nearly_stop_at_mean_rate = true\n"),
+        "{full}"
+    );
+    let own = off.to_full_toml_string().unwrap();
+    assert_eq!(own.matches("early_stop_at_mean_rate").count(), 1, "{own}");
+    let e = error_of(&edited(line, "early_stop_at_mean_rate = 1 "));
+    assert_names(&e, &["early_stop_at_mean_rate"]);
+}

@@ -55,6 +55,13 @@ pub struct SectionRunSettings {
     /// Relative change of the total wear mass rate between two checks below which the
     /// run stops early; default 0.005. 0 disables the early stop.
     pub convergence_tolerance: f64,
+    /// Wear mass rate, mg/m, below which the early stop's tolerance is taken relative
+    /// to this rate instead of the run's own; default 0 (always the run's own). The
+    /// mileage loop raises it to the distance-weighted mean rate of the step's section
+    /// kinds (`MileageSettings::early_stop_at_mean_rate`), so that a kind that wears
+    /// far less than the step's mean (straight track) stops once its error is small
+    /// against the step's wear, not against its own.
+    pub convergence_floor_mg_per_m: f64,
     /// Distance between convergence checks, m; default 50 m.
     pub check_interval_m: f64,
     /// Shortest sampled distance before an early stop, m; default 150 m (one long
@@ -79,6 +86,7 @@ impl Default for SectionRunSettings {
             distance_m: 500.0,
             transient_m: 30.0,
             convergence_tolerance: 0.005,
+            convergence_floor_mg_per_m: 0.0,
             check_interval_m: 50.0,
             min_distance_m: 150.0,
             steady_start: true,
@@ -240,6 +248,8 @@ pub enum SectionError {
     Irregularity(#[from] IrregularityError),
     #[error("section run setting {field} must be positive and finite, got {value}")]
     BadSetting { field: &'static str, value: f64 },
+    #[error("section run setting {field} must be zero or positive and finite, got {value}")]
+    NegativeSetting { field: &'static str, value: f64 },
     #[error("profile grid must have n > 0 and dy_mm > 0, got n = {n}, dy_mm = {dy_mm}")]
     BadGrid { n: usize, dy_mm: f64 },
 }
@@ -345,11 +355,16 @@ fn check_settings(
             return Err(SectionError::BadSetting { field, value });
         }
     }
-    if !(settings.transient_m.is_finite() && settings.transient_m >= 0.0) {
-        return Err(SectionError::BadSetting {
-            field: "transient_m",
-            value: settings.transient_m,
-        });
+    for (field, value) in [
+        ("transient_m", settings.transient_m),
+        (
+            "convergence_floor_mg_per_m",
+            settings.convergence_floor_mg_per_m,
+        ),
+    ] {
+        if !(value.is_finite() && value >= 0.0) {
+            return Err(SectionError::NegativeSetting { field, value });
+        }
     }
     let g = input.grid;
     if g.n == 0 || !(g.dy_mm.is_finite() && g.dy_mm > 0.0) {
@@ -494,7 +509,9 @@ fn integrate(
             let total: f64 = wear.iter().flatten().sum::<f64>() / (steps as f64 * ds);
             if settings.convergence_tolerance > 0.0
                 && steps >= min_steps
-                && (total - last_total).abs() <= settings.convergence_tolerance * total.abs()
+                && (total - last_total).abs()
+                    <= settings.convergence_tolerance
+                        * total.abs().max(settings.convergence_floor_mg_per_m)
             {
                 break;
             }
@@ -668,6 +685,46 @@ mod tests {
             convergence_tolerance: 0.0,
             ..Default::default()
         }
+    }
+
+    #[test]
+    fn a_rate_floor_above_its_own_rate_stops_a_straight_run_after_its_shortest_sample() {
+        // Straight track with irregularity wears ≈ 150× less than a curve, and its rate
+        // settles slowly: against its own rate it runs past the shortest sample.
+        let t = table();
+        let v = VehicleParams::default();
+        let sec = curve(None, 120.0, 0.0);
+        let own = run(&t, &sec, &SectionRunSettings::default(), &v, None);
+        let rate = own.load.total_mg_per_m();
+        let floored = SectionRunSettings {
+            convergence_floor_mg_per_m: 100.0 * rate,
+            ..Default::default()
+        };
+        let short = run(&t, &sec, &floored, &v, None);
+        let min = floored.min_distance_m;
+        let check = floored.check_interval_m;
+        assert!(own.sampled_m > min + check, "own rate: {} m", own.sampled_m);
+        assert!(
+            short.sampled_m >= min && short.sampled_m < min + check,
+            "floored: {} m",
+            short.sampled_m
+        );
+        // A floor below the run's own rate changes nothing.
+        let low = SectionRunSettings {
+            convergence_floor_mg_per_m: 0.5 * rate,
+            ..Default::default()
+        };
+        assert_eq!(run(&t, &sec, &low, &v, None), own);
+        let bad = SectionRunSettings {
+            convergence_floor_mg_per_m: -1.0,
+            ..Default::default()
+        };
+        let err = run_section(&input_of(&sec, &t, &v, 1), &bad, None).unwrap_err();
+        assert!(
+            err.to_string().contains("convergence_floor_mg_per_m")
+                && err.to_string().contains("-1"),
+            "{err}"
+        );
     }
 
     #[test]
