@@ -179,8 +179,21 @@ impl WheelsetContactTable {
     /// needs the flange contacts only while a flange is engaged).
     #[inline(always)]
     pub fn point(&self, shift_mm: f64) -> TablePoint {
+        self.point_at(self.position(shift_mm), shift_mm)
+    }
+
+    /// Where `shift_mm` lies on the table's grid, in sample steps from the first
+    /// sample (fractional; negative below it, NaN for a NaN shift).
+    #[inline(always)]
+    pub fn position(&self, shift_mm: f64) -> f64 {
+        (shift_mm - self.first_shift_mm) / self.step_mm
+    }
+
+    /// [`Self::point`] from the shift's [`Self::position`] `u`, computed once for the
+    /// lookups that need it (the dynamics reads slopes at the same position).
+    #[inline(always)]
+    pub fn point_at(&self, u: f64, shift_mm: f64) -> TablePoint {
         let last = self.states.len() - 1;
-        let u = (shift_mm - self.first_shift_mm) / self.step_mm;
         if u.is_nan() {
             return TablePoint::Held(0, 0.0);
         }

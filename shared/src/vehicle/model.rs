@@ -251,6 +251,11 @@ pub struct VehicleModel<'a> {
     /// Signed track curvature, 1/m: positive for a right-hand curve.
     curvature_per_m: f64,
     r0_m: f64,
+    /// 1/V, 1/r0 and the nominal spin V/r0, made once (the contact evaluation multiplies
+    /// by them at every wheel and step).
+    inv_speed_s_per_m: f64,
+    inv_r0_per_m: f64,
+    omega0_per_s: f64,
     mass: [f64; N_DOF],
     /// Longitudinal positions of the wheelsets relative to the body centre, m.
     x_wheelset_m: [f64; 4],
@@ -296,9 +301,8 @@ struct TableSlopes {
 /// Slopes of every interval of a contact table (interval k between samples k and k+1),
 /// computed once per section run: the integrator reads one entry per wheelset and step
 /// instead of evaluating four tangents.
+/// Indexed by the position on its table's grid (`WheelsetContactTable::position`).
 struct SlopeTable {
-    first_shift_mm: f64,
-    step_mm: f64,
     slopes: Vec<TableSlopes>,
     /// Below the first and beyond the last sample: the contacts are held, the flange
     /// gaps go on with the shift (`WheelsetContactTable::flange_gaps_at`).
@@ -370,8 +374,6 @@ impl SlopeTable {
         };
         let states = t.states();
         Self {
-            first_shift_mm: t.first_shift_mm(),
-            step_mm: h,
             slopes,
             beyond: [beyond(&states[0]), beyond(&states[states.len() - 1])],
             tread_trig,
@@ -379,13 +381,13 @@ impl SlopeTable {
     }
 
     /// sin δ and cos δ of the tread contact angle `delta` that the table interpolated at
-    /// `shift_mm`, from the nearest sample's δ_k by the angle-sum formula with a short
+    /// its position `u`, from the nearest sample's δ_k by the angle-sum formula with a short
     /// Taylor series for the small difference e = δ − δ_k (exact to rounding for
     /// |e| ≤ 0.05 rad: the first neglected terms are e⁹/9! and e¹⁰/10! < 1e-17); a larger
     /// difference (a jump of the contact point between samples) takes `sin_cos`.
     #[inline(always)]
-    fn tread_sin_cos(&self, shift_mm: f64, side: usize, delta: f64) -> (f64, f64) {
-        let u = ((shift_mm - self.first_shift_mm) / self.step_mm).max(0.0);
+    fn tread_sin_cos(&self, u: f64, side: usize, delta: f64) -> (f64, f64) {
+        let u = u.max(0.0);
         let k = ((u + 0.5) as usize).min(self.tread_trig.len() - 1);
         let [dk, sk, ck] = self.tread_trig[k][side];
         let e = delta - dk;
@@ -398,11 +400,10 @@ impl SlopeTable {
         (sk * ce + ck * se, ck * ce - sk * se)
     }
 
-    /// The slopes of the interval holding `shift_mm` (those of the held ends beyond the
-    /// table).
+    /// The slopes of the interval holding the table position `u`
+    /// (`WheelsetContactTable::position`; those of the held ends beyond the table).
     #[inline(always)]
-    fn at(&self, shift_mm: f64) -> TableSlopes {
-        let u = (shift_mm - self.first_shift_mm) / self.step_mm;
+    fn at(&self, u: f64) -> TableSlopes {
         if u < 0.0 {
             return self.beyond[0];
         }
@@ -603,6 +604,9 @@ impl<'a> VehicleModel<'a> {
             speed_m_per_s: v,
             curvature_per_m: curvature,
             r0_m: vehicle.wheel_radius_m,
+            inv_speed_s_per_m: 1.0 / v,
+            inv_r0_per_m: 1.0 / vehicle.wheel_radius_m,
+            omega0_per_s: v / vehicle.wheel_radius_m,
             mass,
             x_wheelset_m: [xb + a, xb - a, -xb + a, -xb - a],
             x_bogie_m: [xb, -xb],
@@ -916,7 +920,7 @@ impl<'a> VehicleModel<'a> {
         let vel = self.speed_m_per_s;
         let kappa = self.curvature_per_m;
         let r0 = self.r0_m;
-        let omega0 = vel / r0;
+        let omega0 = self.omega0_per_s;
         let bsp = self.track.contact_semi_spacing_m;
         let mu = self.track.friction;
         let blk = w / 2;
@@ -936,10 +940,13 @@ impl<'a> VehicleModel<'a> {
         let shift_m = st.q[iy] - um;
         let shift_mm = shift_m * 1e3;
         let table = self.tables[w];
-        let point = table.point(shift_mm);
+        // One position on the grid for the table and its slopes (the slope table was
+        // made from this table: the same first shift and step).
+        let pos = table.position(shift_mm);
+        let point = table.point_at(pos, shift_mm);
         let treads = table.treads_at(point);
         let gaps_mm = table.flange_gaps_at(point);
-        let slopes = self.slopes[self.slope_of[w]].at(shift_mm);
+        let slopes = self.slopes[self.slope_of[w]].at(pos);
         out.shift_m[w] = shift_m;
         out.yaw_rad[w] = st.q[ipsi];
         let psi = st.q[ipsi];
@@ -1036,15 +1043,15 @@ impl<'a> VehicleModel<'a> {
         // trigonometry, division and cube root that the processor overlaps.
         let trig = &self.slopes[self.slope_of[w]];
         let (sd2, cd2) = (
-            trig.tread_sin_cos(shift_mm, 0, treads[0].contact_angle_rad),
-            trig.tread_sin_cos(shift_mm, 1, treads[1].contact_angle_rad),
+            trig.tread_sin_cos(pos, 0, treads[0].contact_angle_rad),
+            trig.tread_sin_cos(pos, 1, treads[1].contact_angle_rad),
         );
         let sin_cos = [sd2, cd2];
         let normals = [q_treads[0] / sin_cos[0].1, q_treads[1] / sin_cos[1].1];
         let cbrts = [fast_cbrt(normals[0]), fast_cbrt(normals[1])];
         // Divisions by V and r0 as products with their inverses (hot path).
-        let inv_vel = 1.0 / vel;
-        let inv_r0 = 1.0 / r0;
+        let inv_vel = self.inv_speed_s_per_m;
+        let inv_r0 = self.inv_r0_per_m;
         for side in 0..2 {
             let sg = if side == 0 { -1.0 } else { 1.0 };
             // Tread contact.
@@ -1664,7 +1671,7 @@ mod tests {
         while shift < table.last_shift_mm() + 1.0 {
             let st = table.lookup(shift);
             for (side, c) in [st.left, st.right].iter().enumerate() {
-                let (s, c2) = trig.tread_sin_cos(shift, side, c.contact_angle_rad);
+                let (s, c2) = trig.tread_sin_cos(table.position(shift), side, c.contact_angle_rad);
                 let (s0, c0) = c.contact_angle_rad.sin_cos();
                 assert!(
                     (s - s0).abs() < 1e-15 && (c2 - c0).abs() < 1e-15,
