@@ -49,8 +49,9 @@
 //! mode. The forces F are evaluated every step; the block matrices and their
 //! factorisation are kept for up to `jacobian_refresh_s` (20 ms, 16 steps) and made afresh
 //! at once when a flange or a bump stop engages or lets go (the tread contacts'
-//! linearisation is computed only by the evaluations that feed a refresh). Between refreshes this is a
-//! W-method (linearly implicit Euler with an approximate Jacobian): still first order and
+//! linearisation is computed only by the evaluations that feed a refresh). Between
+//! refreshes this is a W-method (linearly implicit Euler with an approximate Jacobian):
+//! still first order and
 //! stable, because between contact changes the creep coefficients (∝ N^⅔), saturation and
 //! table slopes drift by a few per cent, not the factor 2 that would let a stiff mode
 //! escape the implicit damping. On R 300 m … straight track, 400 m with irregularity, it
@@ -1160,7 +1161,7 @@ impl<'a> VehicleModel<'a> {
     /// Kinetic energy (spin about V/r0 included) plus the potential of the last
     /// evaluation, J.
     fn mechanical_energy(&self, st: &VehicleState) -> f64 {
-        let omega0 = self.speed_m_per_s / self.r0_m;
+        let omega0 = self.omega0_per_s;
         let mut e = self.potential_j;
         for i in 0..N_DOF {
             let v = if is_spin_dof(i) {
@@ -1220,7 +1221,7 @@ impl<'a> VehicleModel<'a> {
         }
         // Work of the contact torques on the nominal spin Ω0, from the spin change the
         // step applied: I·Δω = (T + Q_contact)·dt.
-        let omega0 = self.speed_m_per_s / self.r0_m;
+        let omega0 = self.omega0_per_s;
         for w in 0..4 {
             let i = wheelset_dof(w) + 2;
             let q_contact_dt = self.mass[i] * (st.v[i] - v_old[i]) - self.torque_nm[w] * dt;
