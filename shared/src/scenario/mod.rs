@@ -90,8 +90,9 @@ fn rejected(key: String, e: &dyn std::fmt::Display) -> Invalid {
 /// every build before 2026-12-17's smoothing length of 4 mm (their physics hash was
 /// the bare canonical form); 2 is that length; 3 the load-reuse tolerance of 0.1 mm
 /// (was 0.02 mm); 4 the early stop against the step's mean wear rate
-/// (`sweep.early_stop_at_mean_rate`, 2026-12-21).
-pub const MODEL_REVISION: u32 = 4;
+/// (`sweep.early_stop_at_mean_rate`, 2026-12-21); 5 the steady curving solve that
+/// settles the body statically (every run starts from a state a few µm away).
+pub const MODEL_REVISION: u32 = 5;
 
 fn is_default_smoothing(s: &SmoothingSettings) -> bool {
     *s == SmoothingSettings::default()

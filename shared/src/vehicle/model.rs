@@ -286,6 +286,10 @@ pub struct VehicleModel<'a> {
     factor_age: usize,
     /// Factorisations made since the model was built.
     refreshes: usize,
+    /// Pseudo-time steps of the steady solves since the model was built.
+    steady_steps: usize,
+    /// Set during the steady solve: the body is put on its equilibrium every step.
+    static_body: bool,
     potential_j: f64,
     power: EnergyLedger,
     ledger: EnergyLedger,
@@ -627,6 +631,8 @@ impl<'a> VehicleModel<'a> {
             factor_contacts: 0,
             factor_age: 0,
             refreshes: 0,
+            steady_steps: 0,
+            static_body: false,
             potential_j: 0.0,
             power: EnergyLedger::default(),
             ledger: EnergyLedger::default(),
@@ -656,6 +662,11 @@ impl<'a> VehicleModel<'a> {
     /// How many times the block Jacobians were assembled and factorised.
     pub fn jacobian_refreshes(&self) -> usize {
         self.refreshes
+    }
+
+    /// Pseudo-time steps the steady solves took since the model was built.
+    pub fn steady_steps(&self) -> usize {
+        self.steady_steps
     }
 
     pub fn reset_ledger(&mut self) {
@@ -1215,9 +1226,13 @@ impl<'a> VehicleModel<'a> {
                 st.q[o + i] += dt * st.v[o + i];
             }
         }
-        for i in 0..2 {
-            st.v[i] += dt * self.force[i] / self.mass[i];
-            st.q[i] += dt * st.v[i];
+        if self.static_body {
+            self.settle_body(st);
+        } else {
+            for i in 0..2 {
+                st.v[i] += dt * self.force[i] / self.mass[i];
+                st.q[i] += dt * st.v[i];
+            }
         }
         // Work of the contact torques on the nominal spin Ω0, from the spin change the
         // step applied: I·Δω = (T + Q_contact)·dt.
@@ -1236,6 +1251,53 @@ impl<'a> VehicleModel<'a> {
         self.ledger.damping_j += p.damping_j * dt;
     }
 
+    /// Puts the body on its static equilibrium on the bogie frames of `st` (the step's
+    /// end) and stops it: Newton's method on its lateral and yaw balance, the unbalanced
+    /// lateral force against the secondary springs and bump stops. The bump stops make
+    /// the balance piecewise linear and convex in each deflection, so the iteration lands
+    /// on the stops' branch and ends there in a few steps.
+    fn settle_body(&self, st: &mut VehicleState) {
+        let sec = self.veh.secondary;
+        let k_lat = 2.0 * sec.y.stiffness_n_per_m;
+        let k_bump = 2.0 * sec.bump_stop_stiffness_n_per_m;
+        let k_yaw = 2.0 * sec.x.stiffness_n_per_m * sec.semi_spacing_m * sec.semi_spacing_m;
+        let kappa = self.curvature_per_m;
+        let lateral_n = self.mass[0] * self.lateral_accel_m_per_s2;
+        for _ in 0..16 {
+            let mut r = [lateral_n, 0.0];
+            let mut k = [[0.0; 2]; 2];
+            for b in 0..2 {
+                let xb = self.x_bogie_m[b];
+                let ib = bogie_dof(b);
+                let d = kappa * xb * xb / 2.0 + st.q[ib] - st.q[0] - xb * st.q[1];
+                let over = d.abs() - sec.bump_stop_clearance_m;
+                let (f, kd) = if over > 0.0 {
+                    (k_lat * d + k_bump * over * d.signum(), k_lat + k_bump)
+                } else {
+                    (k_lat * d, k_lat)
+                };
+                let d_yaw = kappa * xb + st.q[ib + 1] - st.q[1];
+                r[0] += f;
+                r[1] += xb * f + k_yaw * d_yaw;
+                k[0][0] += kd;
+                k[0][1] += kd * xb;
+                k[1][1] += kd * xb * xb + k_yaw;
+            }
+            let det = k[0][0] * k[1][1] - k[0][1] * k[0][1];
+            let dq = [
+                (k[1][1] * r[0] - k[0][1] * r[1]) / det,
+                (k[0][0] * r[1] - k[0][1] * r[0]) / det,
+            ];
+            st.q[0] += dq[0];
+            st.q[1] += dq[1];
+            if dq[0].abs().max(dq[1].abs()) < 1e-13 {
+                break;
+            }
+        }
+        st.v[0] = 0.0;
+        st.v[1] = 0.0;
+    }
+
     /// Mechanical energy of a state, J (kinetic with the nominal spin, suspension and
     /// rail springs; the flange connection counts among the lateral forces).
     pub fn energy_of(&mut self, st: &VehicleState, s_m: f64) -> f64 {
@@ -1245,39 +1307,63 @@ impl<'a> VehicleModel<'a> {
     }
 
     /// Quasi-static curving: integrates on perfect track with a large implicit step from
-    /// `start` (or the geometric curving position) until the lateral and yaw velocities
-    /// vanish. Returns the settled state (velocities zeroed except the spin).
+    /// `start` (or the geometric curving position) until no lateral or yaw coordinate
+    /// moves by more than 1e-9 (m or rad) in a step. Returns the settled state
+    /// (velocities zeroed except the spin).
+    ///
+    /// Only the equilibrium counts, not the way there: the body, explicit in the
+    /// dynamics, would settle by its own damping in ≈ 5 s of pseudo-time (≈ 540 steps);
+    /// it is put on its static equilibrium every step instead. A solve whose largest change
+    /// has not halved in 200 steps (a contact chattering between two sets) ends with its
+    /// last state: it only starts the transient. The step stays 10 ms: longer ones turn
+    /// the implicit step into Newton's method on the saturated longitudinal creep, which
+    /// can spin a flanging wheelset up to thousands of rad/s (measured with a step growing
+    /// ×1.5 to 0.1 s: a R 600 m run then wore 1000× its load).
     #[inline(always)]
     pub fn steady_state(
         &mut self,
         start: Option<&VehicleState>,
     ) -> Result<VehicleState, DynamicsError> {
+        // 10 ms: four times the accuracy step, still ω·dt < 0.3 on the kinematic mode.
+        const STEP_S: f64 = 10e-3;
+        const SETTLED: f64 = 1e-9;
+        const STAGNATION_STEPS: usize = 200;
+        const MAX_STEPS: usize = 4000;
         let saved_dt = self.settings.time_step_s;
         let saved_ledger = self.ledger;
-        // 10 ms: four times the accuracy step, still ω·dt < 0.3 on the kinematic mode.
-        self.settings.time_step_s = 10e-3;
         self.perfect_track = true;
+        self.static_body = true;
         let mut st = start.cloned().unwrap_or_else(|| self.geometric_state());
         let mut out = StepContacts::default();
         let mut s = 0.0;
         let mut result = Ok(());
-        for n in 0..4000 {
+        self.settings.time_step_s = STEP_S;
+        let (mut best, mut best_at) = (f64::INFINITY, 0);
+        for n in 0..MAX_STEPS {
+            let before = st.q;
             self.step(&mut st, s, &mut out);
-            s += self.speed_m_per_s * self.settings.time_step_s;
+            self.steady_steps += 1;
+            s += self.speed_m_per_s * STEP_S;
             if !st.q.iter().chain(st.v.iter()).all(|x| x.is_finite()) {
                 result = Err(DynamicsError::Diverged(s));
                 break;
             }
-            let vmax = (0..N_DOF)
+            let change = (0..N_DOF)
                 .filter(|i| !is_spin_dof(*i))
-                .map(|i| st.v[i].abs())
+                .map(|i| (st.q[i] - before[i]).abs())
                 .fold(0.0, f64::max);
-            if n > 50 && vmax < 1e-7 {
+            if change < SETTLED {
+                break;
+            }
+            if change < 0.5 * best {
+                (best, best_at) = (change, n);
+            } else if n - best_at >= STAGNATION_STEPS {
                 break;
             }
         }
         self.settings.time_step_s = saved_dt;
         self.perfect_track = false;
+        self.static_body = false;
         self.ledger = saved_ledger;
         result?;
         for i in 0..N_DOF {
@@ -1879,6 +1965,67 @@ mod tests {
                     rhs[i]
                 );
             }
+        }
+    }
+
+    /// The largest net force or moment on any coordinate at `st` with every velocity but
+    /// the spins' zeroed, N or N·m.
+    fn largest_static_force(m: &mut VehicleModel<'_>, st: &VehicleState) -> (f64, usize) {
+        let mut rest = st.clone();
+        for i in (0..N_DOF).filter(|i| !is_spin_dof(*i)) {
+            rest.v[i] = 0.0;
+        }
+        m.perfect_track = true;
+        m.evaluate(&rest, 0.0, &mut StepContacts::default(), false);
+        m.perfect_track = false;
+        (0..N_DOF)
+            .map(|i| (m.force[i].abs(), i))
+            .fold((0.0, 0), |a, b| if b.0 > a.0 { b } else { a })
+    }
+
+    #[test]
+    fn the_steady_solve_ends_in_the_static_equilibrium_the_dynamics_settle_to() {
+        // On the tight curve the leading wheelsets run on their flanges: every force of
+        // the model is engaged. The static equations are the reference: at the solve's
+        // end no lateral or yaw coordinate may carry a net force above 5 N (the 1e-9
+        // settling step times the stiffest coupling, the 80 MN/m rail pads, is 0.08 N).
+        let table = fixtures::coned_table(0.05);
+        let perfect = Irregularity::perfect();
+        let section = tight_curve();
+        let mut m = model_on(&table, &perfect, &section);
+        let geometric = m.geometric_state();
+        let (before, _) = largest_static_force(&mut m, &geometric);
+        assert!(
+            before > 1e3,
+            "the geometric state is no equilibrium: {before} N"
+        );
+        let steady = m.steady_state(None).unwrap();
+        let (after, dof) = largest_static_force(&mut m, &steady);
+        assert!(after < 5.0, "{after} N left on coordinate {dof}");
+        assert!(
+            m.steady_steps() < 200,
+            "{} pseudo-time steps (≈ 540 when the body settled by its own damping)",
+            m.steady_steps()
+        );
+        // 30 s of the real dynamics on perfect track from the geometric state settle to
+        // the same state (the damped motion of a stable vehicle, at 1.25 ms).
+        let mut st = geometric;
+        let mut out = StepContacts::default();
+        let mut s = 0.0;
+        m.perfect_track = true;
+        for _ in 0..24_000 {
+            m.step(&mut st, s, &mut out);
+            s += m.speed_m_per_s() * m.time_step_s();
+        }
+        m.perfect_track = false;
+        assert!(out.flange.iter().any(|f| f.active), "must run on a flange");
+        for i in (0..N_DOF).filter(|i| !is_spin_dof(*i)) {
+            assert!(
+                (st.q[i] - steady.q[i]).abs() < 1e-6,
+                "coordinate {i}: dynamics {:e}, steady solve {:e}",
+                st.q[i],
+                steady.q[i]
+            );
         }
     }
 
