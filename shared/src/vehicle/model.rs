@@ -1327,7 +1327,6 @@ impl<'a> VehicleModel<'a> {
         // 10 ms: four times the accuracy step, still ω·dt < 0.3 on the kinematic mode.
         const STEP_S: f64 = 10e-3;
         const SETTLED: f64 = 1e-9;
-        const STAGNATION_STEPS: usize = 200;
         const MAX_STEPS: usize = 4000;
         let saved_dt = self.settings.time_step_s;
         let saved_ledger = self.ledger;
@@ -1338,8 +1337,8 @@ impl<'a> VehicleModel<'a> {
         let mut s = 0.0;
         let mut result = Ok(());
         self.settings.time_step_s = STEP_S;
-        let (mut best, mut best_at) = (f64::INFINITY, 0);
-        for n in 0..MAX_STEPS {
+        let mut progress = Progress::default();
+        for _ in 0..MAX_STEPS {
             let before = st.q;
             self.step(&mut st, s, &mut out);
             self.steady_steps += 1;
@@ -1352,12 +1351,7 @@ impl<'a> VehicleModel<'a> {
                 .filter(|i| !is_spin_dof(*i))
                 .map(|i| (st.q[i] - before[i]).abs())
                 .fold(0.0, f64::max);
-            if change < SETTLED {
-                break;
-            }
-            if change < 0.5 * best {
-                (best, best_at) = (change, n);
-            } else if n - best_at >= STAGNATION_STEPS {
+            if change < SETTLED || progress.stalled(change) {
                 break;
             }
         }
@@ -1372,6 +1366,31 @@ impl<'a> VehicleModel<'a> {
             }
         }
         Ok(st)
+    }
+}
+
+/// Whether an iteration still converges: it has stalled once its change per step has
+/// not halved for `STALL_STEPS` steps.
+#[derive(Default)]
+struct Progress {
+    best: Option<f64>,
+    since_best: usize,
+}
+
+impl Progress {
+    const STALL_STEPS: usize = 200;
+
+    /// Books one step's change; true once the iteration has stalled.
+    fn stalled(&mut self, change: f64) -> bool {
+        // A NaN change is no progress.
+        if self.best.is_none_or(|best| change < 0.5 * best) {
+            self.best = Some(change);
+            self.since_best = 0;
+            false
+        } else {
+            self.since_best += 1;
+            self.since_best >= Self::STALL_STEPS
+        }
     }
 }
 
@@ -1981,6 +2000,24 @@ mod tests {
         (0..N_DOF)
             .map(|i| (m.force[i].abs(), i))
             .fold((0.0, 0), |a, b| if b.0 > a.0 { b } else { a })
+    }
+
+    #[test]
+    fn an_iteration_stalls_after_200_steps_without_halving_its_change() {
+        // A two-set chatter: the change alternates and never halves.
+        let mut p = Progress::default();
+        let steps = (1..)
+            .find(|n| p.stalled(if n % 2 == 0 { 1e-6 } else { 0.7e-6 }))
+            .unwrap();
+        assert_eq!(steps, 1 + Progress::STALL_STEPS);
+        // Slow but steady convergence, halving every 150 steps, never stalls.
+        let mut p = Progress::default();
+        let rate = 0.5f64.powf(1.0 / 150.0);
+        assert!((0..20_000).all(|n| !p.stalled(rate.powi(n))));
+        // A NaN change is no progress.
+        let mut p = Progress::default();
+        assert!(!p.stalled(1.0));
+        assert!((0..Progress::STALL_STEPS).any(|_| p.stalled(f64::NAN)));
     }
 
     #[test]
