@@ -2024,8 +2024,9 @@ mod tests {
     fn the_steady_solve_ends_in_the_static_equilibrium_the_dynamics_settle_to() {
         // On the tight curve the leading wheelsets run on their flanges: every force of
         // the model is engaged. The static equations are the reference: at the solve's
-        // end no lateral or yaw coordinate may carry a net force above 5 N (the 1e-9
-        // settling step times the stiffest coupling, the 80 MN/m rail pads, is 0.08 N).
+        // end no coordinate (spins included) may carry a net force above 5 N (the 1e-9
+        // settling step times the stiffest coupling, the 100 MN/m flange connection, is
+        // 0.1 N; measured 0.05 N).
         let table = fixtures::coned_table(0.05);
         let perfect = Irregularity::perfect();
         let section = tight_curve();
@@ -2041,7 +2042,7 @@ mod tests {
         assert!(after < 5.0, "{after} N left on coordinate {dof}");
         assert!(
             m.steady_steps() < 200,
-            "{} pseudo-time steps (≈ 540 when the body settled by its own damping)",
+            "{} pseudo-time steps (366 when the body settled by its own damping)",
             m.steady_steps()
         );
         // 30 s of the real dynamics on perfect track from the geometric state settle to
