@@ -130,8 +130,16 @@ fn bench_section(c: &mut Criterion) {
         wheelwear::cpu::fastest(
             #[inline(always)]
             || {
+                // As a run steps: the full contact record at the wear samples only,
+                // no energy ledger.
+                let every = SectionRunSettings::default().wear_sample_steps;
                 for k in 0..n_steps {
-                    m.step(&mut st, 7.0 + ds * k as f64, &mut out);
+                    let s = 7.0 + ds * k as f64;
+                    if k % every == 0 {
+                        m.step_with::<true, false>(&mut st, s, &mut out);
+                    } else {
+                        m.step_with::<false, false>(&mut st, s, &mut out);
+                    }
                 }
             },
         );

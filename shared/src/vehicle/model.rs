@@ -803,7 +803,7 @@ impl<'a> VehicleModel<'a> {
     /// A linear spring–damper between DOFs: deflection g·q + g0, rate g·v + g0_rate.
     /// Adds its forces, returns (deflection, rate).
     #[inline(always)]
-    fn spring(
+    fn spring<const LEDGER: bool>(
         &mut self,
         st: &VehicleState,
         g: &[(usize, f64)],
@@ -821,15 +821,24 @@ impl<'a> VehicleModel<'a> {
         for &(i, gi) in g {
             self.force[i] -= gi * f;
         }
-        self.potential_j += 0.5 * k * d * d;
-        self.power.damping_j += c * r * r;
+        if LEDGER {
+            self.potential_j += 0.5 * k * d * d;
+            self.power.damping_j += c * r * r;
+        }
         (d, r)
     }
 
     /// Evaluates all forces at `st` (vehicle at `s_m` along the section) into the scratch,
-    /// assembles the block Jacobians and fills `out`.
+    /// assembles the block Jacobians and fills `out` (`RECORD` and `LEDGER` as in
+    /// [`Self::step_with`]).
     #[inline(always)] // into the processor-specific clones of a section run
-    fn evaluate(&mut self, st: &VehicleState, s_m: f64, out: &mut StepContacts, linearize: bool) {
+    fn evaluate<const RECORD: bool, const LEDGER: bool>(
+        &mut self,
+        st: &VehicleState,
+        s_m: f64,
+        out: &mut StepContacts,
+        linearize: bool,
+    ) {
         self.force = [0.0; N_DOF];
         self.lin.bump_n_per_m = [0.0; 2];
         self.lin.flange_active = 0;
@@ -844,7 +853,9 @@ impl<'a> VehicleModel<'a> {
         for i in LATERAL_BODY_DOFS {
             let f = self.mass[i] * ay;
             self.force[i] += f;
-            self.power.lateral_j += f * st.v[i];
+            if LEDGER {
+                self.power.lateral_j += f * st.v[i];
+            }
         }
 
         // Secondary suspension: body explicit, bogie side in the block.
@@ -852,7 +863,7 @@ impl<'a> VehicleModel<'a> {
             let xb = self.x_bogie_m[b];
             let ib = bogie_dof(b);
             let gl = [(ib, 1.0), (0, -1.0), (1, -xb)];
-            let (d, _) = self.spring(
+            let (d, _) = self.spring::<LEDGER>(
                 st,
                 &gl,
                 kappa * xb * xb / 2.0,
@@ -867,11 +878,13 @@ impl<'a> VehicleModel<'a> {
                 for &(i, gi) in &gl {
                     self.force[i] -= gi * f;
                 }
-                self.potential_j += 0.5 * kb * over * over;
+                if LEDGER {
+                    self.potential_j += 0.5 * kb * over * over;
+                }
                 self.lin.bump_n_per_m[b] = kb;
             }
             let ds = sec.semi_spacing_m;
-            self.spring(
+            self.spring::<LEDGER>(
                 st,
                 &[(ib + 1, 1.0), (1, -1.0)],
                 kappa * xb,
@@ -887,14 +900,14 @@ impl<'a> VehicleModel<'a> {
             let ib = bogie_dof(b);
             let iw = wheelset_dof(w);
             let xw = self.x_wheelset_m[w] - self.x_bogie_m[b];
-            self.spring(
+            self.spring::<LEDGER>(
                 st,
                 &[(iw, 1.0), (ib, -1.0), (ib + 1, -xw)],
                 kappa * xw * xw / 2.0,
                 2.0 * p.y.stiffness_n_per_m,
                 2.0 * p.y.damping_n_s_per_m,
             );
-            self.spring(
+            self.spring::<LEDGER>(
                 st,
                 &[(iw + 1, 1.0), (ib + 1, -1.0)],
                 kappa * xw,
@@ -903,7 +916,7 @@ impl<'a> VehicleModel<'a> {
             );
             for side in 0..2 {
                 let ir = rail_dof(w, side);
-                self.spring(
+                self.spring::<LEDGER>(
                     st,
                     &[(ir, 1.0)],
                     0.0,
@@ -916,12 +929,12 @@ impl<'a> VehicleModel<'a> {
 
         // Wheel–rail contact and torques.
         for w in 0..4 {
-            self.wheelset_contact(st, s_m, w, out, linearize);
+            self.wheelset_contact::<RECORD, LEDGER>(st, s_m, w, out, linearize);
         }
     }
 
     #[inline(always)] // into the processor-specific clones of a section run
-    fn wheelset_contact(
+    fn wheelset_contact<const RECORD: bool, const LEDGER: bool>(
         &mut self,
         st: &VehicleState,
         s_m: f64,
@@ -968,7 +981,9 @@ impl<'a> VehicleModel<'a> {
 
         // Torque.
         self.force[irot] += self.torque_nm[w];
-        self.power.torque_j += self.torque_nm[w] * (omega0 + omega);
+        if LEDGER {
+            self.power.torque_j += self.torque_nm[w] * (omega0 + omega);
+        }
 
         let mut q_treads = [0.0; 2];
         for side in 0..2 {
@@ -1003,7 +1018,9 @@ impl<'a> VehicleModel<'a> {
                     self.force[i] -= gi * f_lat;
                     dof_rate += gi * st.v[i];
                 }
-                self.power.lateral_j -= f_lat * dof_rate;
+                if LEDGER {
+                    self.power.lateral_j -= f_lat * dof_rate;
+                }
                 self.lin.flange_active |= 1 << (2 * w + side);
                 self.lin.flange[2 * w + side] =
                     [(loc(iy), ds_coef), (loc(ir[0]), cl), (loc(ir[1]), cr)];
@@ -1028,11 +1045,12 @@ impl<'a> VehicleModel<'a> {
                     self.force[ipsi] += -sg * bsp * fx;
                     self.force[irot] += -r_f * fx;
                     let p_fric = -(fx * vx + ft * vt);
-                    let carrier = -(fx * vx0 + ft * vt);
-                    self.power.friction_j += p_fric;
-                    // The nominal-spin share Ω0·(contact torque) is booked after the
-                    // implicit solve, from the torque the step really applied.
-                    self.power.drawbar_j += carrier;
+                    if LEDGER {
+                        self.power.friction_j += p_fric;
+                        // The nominal-spin share Ω0·(contact torque) is booked after
+                        // the implicit solve, from the torque the step really applied.
+                        self.power.drawbar_j += -(fx * vx0 + ft * vt);
+                    }
                     let cbrt = fast_cbrt(normal);
                     fo = FlangeOutput {
                         active: true,
@@ -1047,7 +1065,13 @@ impl<'a> VehicleModel<'a> {
                     };
                 }
             }
-            out.flange[2 * w + side] = fo;
+            if RECORD {
+                out.flange[2 * w + side] = fo;
+            } else {
+                let o = &mut out.flange[2 * w + side];
+                o.active = fo.active;
+                o.power_w = fo.power_w;
+            }
             q_treads[side] =
                 (q_static - flange_vertical_n).max(self.settings.min_tread_load_share * q_static);
         }
@@ -1118,10 +1142,12 @@ impl<'a> VehicleModel<'a> {
                     self.force[i] += vel * ai * f;
                 }
             }
-            let p_fric = -vel * (fvec[0] * cr[0] + fvec[1] * cr[1] + fvec[2] * cr[2]);
-            let carrier = -vel * (fvec[0] * c0[0] + fvec[1] * c0[1] + fvec[2] * c0[2]);
-            self.power.friction_j += p_fric;
-            self.power.drawbar_j += carrier;
+            if LEDGER {
+                let p_fric = -vel * (fvec[0] * cr[0] + fvec[1] * cr[1] + fvec[2] * cr[2]);
+                let carrier = -vel * (fvec[0] * c0[0] + fvec[1] * c0[1] + fvec[2] * c0[2]);
+                self.power.friction_j += p_fric;
+                self.power.drawbar_j += carrier;
+            }
 
             // Linearised creep (assembled on refresh): C = V·sat·Aᵀ·Fm·A, K from the
             // positional creepages, and the gravitational stiffness.
@@ -1151,8 +1177,15 @@ impl<'a> VehicleModel<'a> {
             let f_n = -sg * normal * sd;
             self.force[iy] += f_n;
             self.force[ir[side]] -= f_n;
-            self.power.lateral_j += f_n * (st.v[iy] - st.v[ir[side]]);
+            if LEDGER {
+                self.power.lateral_j += f_n * (st.v[iy] - st.v[ir[side]]);
+            }
 
+            let power_w = -vel * (fvec[0] * cr[0] + fvec[1] * cr[1]);
+            if !RECORD {
+                out.tread[2 * w + side].power_w = power_w;
+                continue;
+            }
             out.tread[2 * w + side] = TreadOutput {
                 contact: tc,
                 normal_n: normal,
@@ -1164,7 +1197,7 @@ impl<'a> VehicleModel<'a> {
                 xi: cr[0],
                 eta: cr[1],
                 phi_per_m: cr[2],
-                power_w: -vel * (fvec[0] * cr[0] + fvec[1] * cr[1]),
+                power_w,
             };
         }
     }
@@ -1189,18 +1222,37 @@ impl<'a> VehicleModel<'a> {
     /// results at the start of the step land in `out`.
     #[inline(always)] // into the processor-specific clones of a section run
     pub fn step(&mut self, st: &mut VehicleState, s_m: f64, out: &mut StepContacts) {
+        self.step_with::<true, true>(st, s_m, out);
+    }
+
+    /// [`Self::step`] with two records made optional, neither of which feeds back into
+    /// the motion. With `RECORD` false only what a run sums at every step is filled in
+    /// `out` (shifts, yaws, the contacts' frictional powers and which flanges are
+    /// engaged), the rest left as it was: the wear laws read the contacts only at their
+    /// sampled steps (`SectionRunSettings::wear_sample_steps`), and the full record is
+    /// ≈ 3 kB of stores per step. With `LEDGER` false the energy ledger
+    /// ([`Self::ledger`]) is not kept: the powers it integrates are the model's check
+    /// (test `frictional_work_equals_torque_drawbar_and_lateral_work_less_damping_and_
+    /// energy_change`), not an input of the wear.
+    #[inline(always)] // into the processor-specific clones of a section run
+    pub fn step_with<const RECORD: bool, const LEDGER: bool>(
+        &mut self,
+        st: &mut VehicleState,
+        s_m: f64,
+        out: &mut StepContacts,
+    ) {
         let dt = self.settings.time_step_s;
         // The tread linearisation is made only for a refresh: one is due by age or step
         // length before the evaluation, or by a change of the contact set it finds (rare:
         // then the evaluation is repeated, to the same bits, with the linearisation).
         let aged = !(self.factor_dt_s == dt
             && (self.factor_age as f64) * dt < self.settings.jacobian_refresh_s - 0.5 * dt);
-        self.evaluate(st, s_m, out, aged);
+        self.evaluate::<RECORD, LEDGER>(st, s_m, out, aged);
         let contacts = self.lin.contact_set();
         let refresh = aged || self.factor_contacts != contacts;
         if refresh {
             if !aged {
-                self.evaluate(st, s_m, out, true);
+                self.evaluate::<RECORD, LEDGER>(st, s_m, out, true);
             }
             self.assemble_jacobians();
             for (b, &o) in BLOCK_START.iter().enumerate() {
@@ -1233,6 +1285,9 @@ impl<'a> VehicleModel<'a> {
                 st.v[i] += dt * self.force[i] / self.mass[i];
                 st.q[i] += dt * st.v[i];
             }
+        }
+        if !LEDGER {
+            return;
         }
         // Work of the contact torques on the nominal spin Ω0, from the spin change the
         // step applied: I·Δω = (T + Q_contact)·dt.
@@ -1302,7 +1357,7 @@ impl<'a> VehicleModel<'a> {
     /// rail springs; the flange connection counts among the lateral forces).
     pub fn energy_of(&mut self, st: &VehicleState, s_m: f64) -> f64 {
         let mut scratch = StepContacts::default();
-        self.evaluate(st, s_m, &mut scratch, false);
+        self.evaluate::<false, true>(st, s_m, &mut scratch, false);
         self.mechanical_energy(st)
     }
 
@@ -1340,7 +1395,7 @@ impl<'a> VehicleModel<'a> {
         let mut progress = Progress::default();
         for _ in 0..MAX_STEPS {
             let before = st.q;
-            self.step(&mut st, s, &mut out);
+            self.step_with::<false, false>(&mut st, s, &mut out);
             self.steady_steps += 1;
             s += self.speed_m_per_s * STEP_S;
             if !st.q.iter().chain(st.v.iter()).all(|x| x.is_finite()) {
@@ -1839,7 +1894,7 @@ mod tests {
         let section = tight_curve();
         let (mut m, st) = flanging_model_state(&table, &irr, &section);
         let mut out = StepContacts::default();
-        m.evaluate(&st, 70.0, &mut out, true);
+        m.evaluate::<true, true>(&st, 70.0, &mut out, true);
         m.assemble_jacobians();
         for b in 0..2 {
             for &i in &GROUP[0] {
@@ -1925,7 +1980,7 @@ mod tests {
             let (refreshes, age) = (m.jacobian_refreshes(), m.factor_age);
             m.step(&mut st, s, &mut out);
             if m.jacobian_refreshes() > refreshes {
-                fresh.evaluate(&before, s, &mut out, true);
+                fresh.evaluate::<true, true>(&before, s, &mut out, true);
                 fresh.assemble_jacobians();
                 assert_eq!((m.k_blk, m.c_blk), (fresh.k_blk, fresh.c_blk), "at {s} m");
                 if (age as f64) * m.time_step_s() < m.settings.jacobian_refresh_s - 1e-9 {
@@ -1949,7 +2004,7 @@ mod tests {
         let section = tight_curve();
         let (mut m, st) = flanging_model_state(&table, &irr, &section);
         let mut out = StepContacts::default();
-        m.evaluate(&st, 70.0, &mut out, true);
+        m.evaluate::<true, true>(&st, 70.0, &mut out, true);
         m.assemble_jacobians();
         let dt = m.time_step_s();
         for (b, &o) in BLOCK_START.iter().enumerate() {
@@ -1995,7 +2050,7 @@ mod tests {
             rest.v[i] = 0.0;
         }
         m.perfect_track = true;
-        m.evaluate(&rest, 0.0, &mut StepContacts::default(), false);
+        m.evaluate::<true, true>(&rest, 0.0, &mut StepContacts::default(), false);
         m.perfect_track = false;
         (0..N_DOF)
             .map(|i| (m.force[i].abs(), i))

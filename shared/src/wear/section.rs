@@ -76,6 +76,11 @@ pub struct SectionRunSettings {
     /// section's wear mass moves by ≤ 0.1 % against sampling every step, R 300 m to
     /// straight track). 1 evaluates every step.
     pub wear_sample_steps: usize,
+    /// Keep the run's energy ledger (`SectionRun::ledger`), the model's energy-balance
+    /// check; default false: it costs ≈ 5 % of a run and no result depends on it.
+    /// Not part of any scenario (no physics depends on it).
+    #[serde(skip)]
+    pub energy_ledger: bool,
     pub dynamics: DynamicsSettings,
     pub irregularity: IrregularitySettings,
 }
@@ -91,6 +96,7 @@ impl Default for SectionRunSettings {
             min_distance_m: 150.0,
             steady_start: true,
             wear_sample_steps: 8,
+            energy_ledger: false,
             dynamics: DynamicsSettings::default(),
             irregularity: IrregularitySettings::default(),
         }
@@ -219,7 +225,8 @@ pub struct SectionRun {
     pub end_state: VehicleState,
     /// Distance sampled for the wear load (after the transient), m.
     pub sampled_m: f64,
-    /// Work done over the sampled distance (energy balance).
+    /// Work done over the sampled distance (energy balance); all zero unless
+    /// `SectionRunSettings::energy_ledger` is set.
     pub ledger: EnergyLedger,
     /// Mechanical energy at the start and end of the sampled distance, J.
     pub energy_start_j: f64,
@@ -322,7 +329,13 @@ fn run_on_stretch(
     // In the fastest clone the processor executes ([`crate::cpu`]).
     crate::cpu::fastest(
         #[inline(always)]
-        || integrate(&mut model, start, input, settings, s_start_m, transient_m),
+        || {
+            if settings.energy_ledger {
+                integrate::<true>(&mut model, start, input, settings, s_start_m, transient_m)
+            } else {
+                integrate::<false>(&mut model, start, input, settings, s_start_m, transient_m)
+            }
+        },
     )
 }
 
@@ -378,7 +391,7 @@ fn check_settings(
 
 /// The time integration of a run: steady solve, transient, sampling.
 #[inline(always)] // into the processor-specific clones
-fn integrate(
+fn integrate<const LEDGER: bool>(
     model: &mut VehicleModel<'_>,
     start: Option<&VehicleState>,
     input: &SectionInput<'_>,
@@ -400,7 +413,7 @@ fn integrate(
     let mut s = s0;
     let transient_steps = (transient_m / ds).ceil() as usize;
     for _ in 0..transient_steps {
-        model.step(st, s, &mut out);
+        model.step_with::<false, LEDGER>(st, s, &mut out);
         s += ds;
     }
     if !st.q.iter().chain(st.v.iter()).all(|x| x.is_finite()) {
@@ -428,14 +441,19 @@ fn integrate(
     let check_steps = check_steps.div_ceil(sample_every) * sample_every;
     let mut steps = 0;
     while steps < max_steps {
-        model.step(st, s, &mut out);
+        // The wear laws read the contacts at the sampled steps only.
+        let sampled = steps % sample_every == 0;
+        if sampled {
+            model.step_with::<true, LEDGER>(st, s, &mut out);
+        } else {
+            model.step_with::<false, LEDGER>(st, s, &mut out);
+        }
         s += ds;
         steps += 1;
         for w in 0..4 {
             lateral[w] += out.shift_m[w];
             yaw[w] += out.yaw_rad[w];
         }
-        let sampled = (steps - 1) % sample_every == 0;
         for i in 0..8 {
             let t = &out.tread[i];
             tread_energy[i] += t.power_w * dt;
@@ -851,11 +869,12 @@ mod tests {
         let irr = Irregularity::cached(input.seed, 400.0, &settings.irregularity).unwrap();
         let model = || model_of(&input, &irr, &settings).unwrap();
         let transient = settings.transient_m;
-        let portable = integrate(&mut model(), None, &input, &settings, s0, transient).unwrap();
+        let portable =
+            integrate::<true>(&mut model(), None, &input, &settings, s0, transient).unwrap();
         let mut m = model();
         let clone = crate::cpu::fastest(
             #[inline(always)]
-            || integrate(&mut m, None, &input, &settings, s0, transient),
+            || integrate::<true>(&mut m, None, &input, &settings, s0, transient),
         )
         .unwrap();
         let flanging = |w: &WheelsetDiagnostics| {
@@ -1059,12 +1078,43 @@ mod tests {
     }
 
     #[test]
+    fn keeping_the_energy_ledger_changes_nothing_but_the_ledger() {
+        // The ledger's powers and the full contact record of the unsampled steps are
+        // left out of production runs; neither may reach the motion or the wear. A
+        // flanging curve with irregularity, so that every branch of the contact runs.
+        let t = table();
+        let section = curve(Some(300.0), 60.0, 100.0);
+        let mut settings = fixed_distance(150.0);
+        let off = run(&t, &section, &settings, &VehicleParams::default(), None);
+        settings.energy_ledger = true;
+        let on = run(&t, &section, &settings, &VehicleParams::default(), None);
+        let flanging = |w: &WheelsetDiagnostics| {
+            w.left
+                .flange_contact_share
+                .max(w.right.flange_contact_share)
+        };
+        assert!(on.load.wheelsets.iter().any(|w| flanging(w) > 0.1));
+        assert_eq!(off.load, on.load);
+        assert_eq!(off.end_state, on.end_state);
+        assert_eq!(off.energy_start_j, on.energy_start_j);
+        assert_eq!(off.energy_end_j, on.energy_end_j);
+        assert_eq!(off.ledger, EnergyLedger::default());
+        assert!(
+            on.ledger.friction_j > 0.0 && on.ledger.damping_j > 0.0,
+            "{:?}",
+            on.ledger
+        );
+    }
+
+    #[test]
     fn frictional_work_equals_torque_drawbar_and_lateral_work_less_damping_and_energy_change() {
         let t = table();
+        let mut settings = fixed_distance(300.0);
+        settings.energy_ledger = true;
         let r = run(
             &t,
             &curve(Some(600.0), 80.0, 60.0),
-            &fixed_distance(300.0),
+            &settings,
             &VehicleParams::default(),
             None,
         );
