@@ -118,15 +118,28 @@ pub struct Irregularity {
     /// Lateral rail displacement, m (positive to the right), at s = k·step.
     left_m: Vec<f64>,
     right_m: Vec<f64>,
+    /// Per sample the interpolation's knot: left value and slope, right value and
+    /// slope (m, m per sample step), side by side for the integrator's lookups.
+    knots: Vec<[f64; 4]>,
 }
 
 impl Irregularity {
     /// Perfect track of any length.
     pub fn perfect() -> Self {
+        Self::of_samples(1.0, vec![0.0; 2], vec![0.0; 2])
+    }
+
+    /// The realization of the tabulated rails (at least two samples each, equally many).
+    fn of_samples(step_m: f64, left_m: Vec<f64>, right_m: Vec<f64>) -> Self {
+        let (ls, rs) = (central_slopes(&left_m), central_slopes(&right_m));
+        let knots = (0..left_m.len())
+            .map(|i| [left_m[i], ls[i], right_m[i], rs[i]])
+            .collect();
         Self {
-            step_m: 1.0,
-            left_m: vec![0.0; 2],
-            right_m: vec![0.0; 2],
+            step_m,
+            left_m,
+            right_m,
+            knots,
         }
     }
 
@@ -174,11 +187,7 @@ impl Irregularity {
             .zip(&b_proc)
             .map(|(a, b)| alpha * a - beta * b)
             .collect();
-        Ok(Self {
-            step_m: s.grid_step_m,
-            left_m,
-            right_m,
-        })
+        Ok(Self::of_samples(s.grid_step_m, left_m, right_m))
     }
 
     /// [`Irregularity::generate`] through a small per-thread cache: a realization is a pure
@@ -214,14 +223,15 @@ impl Irregularity {
     /// flange connections at the tabulation frequency.
     #[inline(always)]
     pub fn at(&self, s_m: f64) -> [(f64, f64); 2] {
-        let n = self.left_m.len();
+        let n = self.knots.len();
         let u = (s_m / self.step_m).max(0.0);
         let k = (u as usize).min(n - 2);
         let t = (u - k as f64).min(1.0);
         let h = self.step_m;
+        let ([yl0, ml0, yr0, mr0], [yl1, ml1, yr1, mr1]) = (self.knots[k], self.knots[k + 1]);
         [
-            hermite(&self.left_m, k, t, h),
-            hermite(&self.right_m, k, t, h),
+            hermite(yl0, ml0, yl1, ml1, t, h),
+            hermite(yr0, mr0, yr1, mr1, t, h),
         ]
     }
 
@@ -271,22 +281,27 @@ thread_local! {
     static CACHE: std::cell::RefCell<Cache> = const { std::cell::RefCell::new(Vec::new()) };
 }
 
-/// Cubic Hermite value and derivative on [k, k+1] at fraction t, slopes by central
-/// differences (one-sided at the ends).
-#[inline(always)] // into the processor-specific clones of a section run
-fn hermite(y: &[f64], k: usize, t: f64, h: f64) -> (f64, f64) {
+/// Slopes of the samples `y` per sample step by central differences (one-sided at the
+/// ends), for the cubic Hermite interpolation.
+fn central_slopes(y: &[f64]) -> Vec<f64> {
     let n = y.len();
-    let slope = |i: usize| -> f64 {
-        if i == 0 {
-            y[1] - y[0]
-        } else if i + 1 >= n {
-            y[n - 1] - y[n - 2]
-        } else {
-            0.5 * (y[i + 1] - y[i - 1])
-        }
-    };
-    let (y0, y1) = (y[k], y[k + 1]);
-    let (m0, m1) = (slope(k), slope(k + 1));
+    (0..n)
+        .map(|i| {
+            if i == 0 {
+                y[1] - y[0]
+            } else if i + 1 >= n {
+                y[n - 1] - y[n - 2]
+            } else {
+                0.5 * (y[i + 1] - y[i - 1])
+            }
+        })
+        .collect()
+}
+
+/// Cubic Hermite value and derivative between knots (y0, m0) and (y1, m1) at fraction
+/// t of the step h (slopes m per step).
+#[inline(always)] // into the processor-specific clones of a section run
+fn hermite(y0: f64, m0: f64, y1: f64, m1: f64, t: f64, h: f64) -> (f64, f64) {
     let t2 = t * t;
     let t3 = t2 * t;
     let v = (2.0 * t3 - 3.0 * t2 + 1.0) * y0
