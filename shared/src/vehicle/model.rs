@@ -1998,6 +1998,50 @@ mod tests {
     }
 
     #[test]
+    fn the_light_step_moves_the_vehicle_as_the_full_step_does() {
+        // `step_with::<false, false>` leaves out the energy ledger and most of the
+        // contact record; the motion and what a run sums at every step (shifts, yaws,
+        // powers, engaged flanges) must stay the full step's to the bit. Into the tight
+        // curve on irregular track from its geometric curving position: the leading
+        // flanges engage and let go, so every contact branch runs in both.
+        let table = fixtures::coned_table(0.05);
+        let irr = Irregularity::generate(3, 600.0, &Default::default()).unwrap();
+        let curve = tight_curve();
+        let mut full = model_on(&table, &irr, &curve);
+        let mut light = model_on(&table, &irr, &curve);
+        let mut st = full.geometric_state();
+        let mut st_light = st.clone();
+        let (mut out, mut out_light) = (StepContacts::default(), StepContacts::default());
+        let ds = full.speed_m_per_s() * full.time_step_s();
+        let (mut engaged, mut changes, mut set) = (0, 0, 0u8);
+        for k in 0..4000 {
+            let s = 10.0 + ds * k as f64;
+            full.step(&mut st, s, &mut out);
+            light.step_with::<false, false>(&mut st_light, s, &mut out_light);
+            assert_eq!(st, st_light, "at step {k}");
+            assert_eq!(
+                (out.shift_m, out.yaw_rad),
+                (out_light.shift_m, out_light.yaw_rad)
+            );
+            for i in 0..8 {
+                assert_eq!(out.tread[i].power_w, out_light.tread[i].power_w);
+                let (f, fl) = (&out.flange[i], &out_light.flange[i]);
+                assert_eq!((f.active, f.power_w), (fl.active, fl.power_w), "step {k}");
+            }
+            let now = (0..8).fold(0u8, |m, i| m | (u8::from(out.flange[i].active) << i));
+            engaged += usize::from(now != 0);
+            changes += usize::from(now != set);
+            set = now;
+        }
+        assert!(
+            engaged > 100 && changes > 4,
+            "engaged {engaged}, changes {changes}"
+        );
+        assert_eq!(light.ledger(), EnergyLedger::default());
+        assert!(full.ledger().friction_j > 0.0);
+    }
+
+    #[test]
     fn structured_block_solve_equals_dense_elimination() {
         let table = fixtures::coned_table(0.05);
         let irr = Irregularity::generate(3, 600.0, &Default::default()).unwrap();

@@ -77,8 +77,8 @@ pub struct SectionRunSettings {
     /// straight track). 1 evaluates every step.
     pub wear_sample_steps: usize,
     /// Keep the run's energy ledger (`SectionRun::ledger`), the model's energy-balance
-    /// check; default false: it costs ≈ 5 % of a run and no result depends on it.
-    /// Not part of any scenario (no physics depends on it).
+    /// check; default false: its powers cost a few per cent of a run, and no result
+    /// depends on them (so it is part of no scenario either).
     #[serde(skip)]
     pub energy_ledger: bool,
     pub dynamics: DynamicsSettings,
