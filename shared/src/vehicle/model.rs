@@ -1232,8 +1232,7 @@ impl<'a> VehicleModel<'a> {
     /// sampled steps (`SectionRunSettings::wear_sample_steps`), and the full record is
     /// ≈ 3 kB of stores per step. With `LEDGER` false the energy ledger
     /// ([`Self::ledger`]) is not kept: the powers it integrates are the model's check
-    /// (test `frictional_work_equals_torque_drawbar_and_lateral_work_less_damping_and_
-    /// energy_change`), not an input of the wear.
+    /// (the energy-balance test of the section runs), not an input of the wear.
     #[inline(always)] // into the processor-specific clones of a section run
     pub fn step_with<const RECORD: bool, const LEDGER: bool>(
         &mut self,
