@@ -115,11 +115,9 @@ pub enum IrregularityError {
 #[derive(Clone, Debug, PartialEq)]
 pub struct Irregularity {
     step_m: f64,
-    /// Lateral rail displacement, m (positive to the right), at s = k·step.
-    left_m: Vec<f64>,
-    right_m: Vec<f64>,
-    /// Per sample the interpolation's knot: left value and slope, right value and
-    /// slope (m, m per sample step), side by side for the integrator's lookups.
+    /// Per sample at s = k·step the interpolation's knot: the left rail's lateral
+    /// displacement (m, positive to the right) and slope (m per sample step), then the
+    /// right rail's, side by side for the integrator's lookups.
     knots: Vec<[f64; 4]>,
 }
 
@@ -135,12 +133,7 @@ impl Irregularity {
         let knots = (0..left_m.len())
             .map(|i| [left_m[i], ls[i], right_m[i], rs[i]])
             .collect();
-        Self {
-            step_m,
-            left_m,
-            right_m,
-            knots,
-        }
+        Self { step_m, knots }
     }
 
     /// Generates the realization for `seed` over `0 ≤ s ≤ length_m`. The same seed and
@@ -194,7 +187,8 @@ impl Irregularity {
     /// function of (seed, length, settings), and the mileage loop runs the same section
     /// kinds with the same seeds at every wear step, so generating each once saves the
     /// 200-component sums (≈ 2 ms per 550 m) on every later run. Holds the last
-    /// [`IRREGULARITY_CACHE_ENTRIES`] realizations (≈ 45 kB each at the defaults).
+    /// [`IRREGULARITY_CACHE_ENTRIES`] realizations (≈ 90 kB each at the defaults: values
+    /// and slopes of both rails).
     pub fn cached(
         seed: u64,
         length_m: f64,
@@ -236,8 +230,8 @@ impl Irregularity {
     }
 
     /// Tabulated left and right rail displacements, m, at s = k·step.
-    pub fn samples(&self) -> (&[f64], &[f64]) {
-        (&self.left_m, &self.right_m)
+    pub fn samples(&self) -> (Vec<f64>, Vec<f64>) {
+        self.knots.iter().map(|k| (k[0], k[2])).unzip()
     }
 
     pub fn step_m(&self) -> f64 {
@@ -408,7 +402,7 @@ mod tests {
         let seeds = 40;
         for seed in 0..seeds {
             let irr = Irregularity::generate(seed, 3000.0, &s).unwrap();
-            got += variance(irr.samples().0) / seeds as f64;
+            got += variance(&irr.samples().0) / seeds as f64;
         }
         // Long waves (150 m) inside 3 km and 40 seeds: ensemble spread ~ 10 %.
         assert!(
@@ -428,11 +422,11 @@ mod tests {
         let mr = r.iter().sum::<f64>() / r.len() as f64;
         let cov: f64 = l
             .iter()
-            .zip(r)
+            .zip(&r)
             .map(|(a, b)| (a - ml) * (b - mr))
             .sum::<f64>()
             / l.len() as f64;
-        let rho = cov / (variance(l) * variance(r)).sqrt();
+        let rho = cov / (variance(&l) * variance(&r)).sqrt();
         assert!((rho - 0.8).abs() < 0.1, "rho = {rho}");
     }
 
