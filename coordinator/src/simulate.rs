@@ -47,6 +47,13 @@ pub struct LineArgs {
     /// the paper realization; or the scenario's `sweep.early_stop_at_mean_rate`).
     #[arg(long)]
     pub early_stop_own_rate: bool,
+    /// Distance each load update of a section kind samples, m, going on from the kind's
+    /// previous run on the next piece of its track (default 50, or the scenario's
+    /// `sweep.continued_sample_m`); 0: every update afresh from the steady curving state
+    /// on the kind's first stretch until its wear rate settles (≈ 5× the simulated
+    /// distance, as builds before 2026-12-21).
+    #[arg(long)]
+    pub continued_sample_m: Option<f64>,
     /// Threads for the section runs of one wear update (default: every core this
     /// process may use). The results are bit for bit the same for any count.
     #[arg(long)]
@@ -127,6 +134,12 @@ pub fn load(source: &LineArgs, line_mode: bool) -> Result<(Study, Option<Scenari
     }
     if source.early_stop_own_rate {
         m.early_stop_at_mean_rate = false;
+    }
+    if let Some(sample) = source.continued_sample_m {
+        if !(sample.is_finite() && sample >= 0.0) {
+            bail!("--continued-sample-m must be ≥ 0 m (0: fresh runs), got {sample}");
+        }
+        study.model.continued_sample_m = sample;
     }
     study.threads = match source.threads {
         Some(0) => bail!("--threads must be ≥ 1"),

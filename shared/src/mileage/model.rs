@@ -44,13 +44,41 @@ pub struct WearModelSettings {
     /// coach resistance; an assumption, the paper gives no value). Negative = braking
     /// sense.
     pub torque_nm: f64,
-    /// Continue a section kind from the end state and track position of its previous
-    /// run instead of starting from the solved steady curving state at the start of the
-    /// irregularity (default false).
-    pub continue_from_previous: bool,
+    /// Distance each load update of a section kind samples on consecutive track, m;
+    /// default 50 m. The kind's run continues from the end state and track position of
+    /// its previous run (no steady solve, no transient), so the updates of a
+    /// realization sample one long irregularity realization piece after piece and the
+    /// wear they sum averages over all of it (≥ 4 km per curve kind of the paper study),
+    /// while each update's own sampling error is independent of the next one's and
+    /// averages out over the steps. 0: every update runs afresh from the steady curving
+    /// state on the kind's first stretch until its rate settles (the early stop of
+    /// `section`, ≥ 150 m; model revision 5 and before), the same 150–500 m in every
+    /// step. Measured against that (2026-12-21): paper realizations, seeds 1–16, μ
+    /// −0.90 ± 1.22 % (mean ± standard error) at a fifth of the simulated distance;
+    /// the built-in line, seeds 0–7, +0.58 ± 1.07 %.
+    pub continued_sample_m: f64,
     /// Length of each kind's irregularity stretch for continued runs, m; default 5000 m.
-    /// A run that would pass its end starts afresh at its beginning.
+    /// A run that would pass its end starts afresh at its beginning (steady state,
+    /// transient).
     pub continued_track_m: f64,
+}
+
+impl WearModelSettings {
+    /// Whether load updates continue each kind on consecutive track.
+    pub fn continued(&self) -> bool {
+        self.continued_sample_m > 0.0
+    }
+
+    /// Checks the settings that no other type checks.
+    pub fn validate(&self) -> Result<(), MileageError> {
+        let s = self.continued_sample_m;
+        if !(s.is_finite() && s >= 0.0) {
+            return Err(MileageError::Input(format!(
+                "continued_sample_m must be ≥ 0 m (0: fresh runs), got {s}"
+            )));
+        }
+        Ok(())
+    }
 }
 
 impl Default for WearModelSettings {
@@ -63,7 +91,7 @@ impl Default for WearModelSettings {
             wear_law: WearLawConfig::default(),
             section: SectionRunSettings::default(),
             torque_nm: -200.0,
-            continue_from_previous: false,
+            continued_sample_m: 50.0,
             continued_track_m: 5000.0,
         }
     }
@@ -113,6 +141,7 @@ impl DynamicsWearModel {
             .wear_law
             .validate()
             .map_err(|e| MileageError::Model(format!("wear law: {e}")))?;
+        settings.validate()?;
         let law = settings.wear_law.build();
         let shear_modulus_pa = settings.material.shear_modulus_pa();
         Ok(Self {
@@ -204,7 +233,7 @@ impl DynamicsWearModel {
         let load = run
             .load
             .to_vehicle_order(orientation == Orientation::Reversed);
-        if self.settings.continue_from_previous {
+        if self.settings.continued() {
             self.ends.insert(
                 key,
                 Continuation {
@@ -221,15 +250,20 @@ impl DynamicsWearModel {
         })
     }
 
-    /// One run of `key`: continued from its previous run when the settings ask for it,
-    /// else from the steady curving state.
+    /// One run of `key`: a sample of `continued_sample_m` continued from its previous
+    /// run when the settings ask for it, else from the steady curving state.
     fn run(&self, input: &SectionInput<'_>, key: &LoadKey) -> Result<SectionRun, SectionError> {
         let mut section = self.settings.section;
         section.convergence_floor_mg_per_m = section
             .convergence_floor_mg_per_m
             .max(self.early_stop_floor_mg_per_m);
+        if self.settings.continued() {
+            // A fixed sample: the early stop's shortest and longest distance are one.
+            section.distance_m = self.settings.continued_sample_m;
+            section.min_distance_m = self.settings.continued_sample_m;
+        }
         let section = &section;
-        if self.settings.continue_from_previous {
+        if self.settings.continued() {
             run_section_on_track(
                 input,
                 section,
@@ -532,7 +566,7 @@ mod tests {
             let mut settings = WearModelSettings::default();
             settings.section.distance_m = 60.0;
             settings.section.convergence_tolerance = 0.0;
-            settings.continue_from_previous = continued;
+            settings.continued_sample_m = if continued { 60.0 } else { 0.0 };
             let mut m = model(settings);
             m.set_profiles(&wheels).unwrap();
             let a = m.wear_load(&kind, Orientation::Forward).unwrap();
@@ -546,6 +580,7 @@ mod tests {
         );
         let (c, d, sampled) = twice(true);
         assert_eq!(c, a, "the first run of a kind starts afresh");
+        assert!((sampled - 120.0).abs() < 0.5, "two samples of 60 m: {sampled}");
         assert_ne!(d, c, "the second run samples the stretch after the first");
         assert_eq!(
             twice(true),

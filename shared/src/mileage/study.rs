@@ -88,6 +88,7 @@ impl Study {
             ..defaults
         };
         model.section.dynamics = s.dynamics;
+        model.continued_sample_m = s.sweep.continued_sample_m;
         Ok(Self {
             vehicle: s.vehicle.clone(),
             wheel: load_profile(&s.wheel_profile(), ProfileKind::Wheel)?,

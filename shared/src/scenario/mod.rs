@@ -91,8 +91,9 @@ fn rejected(key: String, e: &dyn std::fmt::Display) -> Invalid {
 /// the bare canonical form); 2 is that length; 3 the load-reuse tolerance of 0.1 mm
 /// (was 0.02 mm); 4 the early stop against the step's mean wear rate
 /// (`sweep.early_stop_at_mean_rate`, 2026-12-21); 5 the steady curving solve that
-/// settles the body statically (every run starts from a state a few µm away).
-pub const MODEL_REVISION: u32 = 5;
+/// settles the body statically (every run starts from a state a few µm away); 6 the
+/// load updates sampling 50 m each on consecutive track (`sweep.continued_sample_m`).
+pub const MODEL_REVISION: u32 = 6;
 
 fn is_default_smoothing(s: &SmoothingSettings) -> bool {
     *s == SmoothingSettings::default()
@@ -485,6 +486,11 @@ impl Scenario {
                 "reuse_tolerance_mm",
                 sweep.reuse_tolerance_mm,
                 defaults.reuse_tolerance_mm,
+            ),
+            (
+                "continued_sample_m",
+                sweep.continued_sample_m,
+                defaults.continued_sample_m,
             ),
         ] {
             if value == default {

@@ -79,6 +79,16 @@ pub struct SweepSpec {
     /// builds before 2026-12-21 did).
     #[serde(default = "default_true", skip_serializing_if = "is_true")]
     pub early_stop_at_mean_rate: bool,
+    /// Distance each load update of a section kind samples, m, continuing the kind's
+    /// previous run on the next piece of its track (default 50 m, see
+    /// `WearModelSettings::continued_sample_m`); 0: every update runs afresh from the
+    /// steady curving state with the early stop, as builds before 2026-12-21 (model
+    /// revision 5) did.
+    #[serde(
+        default = "default_continued_sample_m",
+        skip_serializing_if = "is_default_continued_sample"
+    )]
+    pub continued_sample_m: f64,
     /// Safety cap on a realization's distance, km (issue 4: 2 000 000 km).
     #[serde(default = "default_distance_cap_km")]
     pub distance_cap_km: f64,
@@ -116,6 +126,13 @@ fn default_reuse_tolerance_mm() -> f64 {
 // Absent and the default are the same scenario (and hash).
 fn is_default_reuse_tolerance(x: &f64) -> bool {
     *x == default_reuse_tolerance_mm()
+}
+fn default_continued_sample_m() -> f64 {
+    crate::mileage::WearModelSettings::default().continued_sample_m
+}
+// Absent and the default are the same scenario (and hash).
+fn is_default_continued_sample(x: &f64) -> bool {
+    *x == default_continued_sample_m()
 }
 fn default_true() -> bool {
     true
@@ -162,6 +179,7 @@ impl Default for SweepSpec {
             update_tolerance_mm: 0.0,
             reuse_tolerance_mm: default_reuse_tolerance_mm(),
             early_stop_at_mean_rate: true,
+            continued_sample_m: default_continued_sample_m(),
             distance_cap_km: default_distance_cap_km(),
             seeds: default_seeds(),
             first_seed: 0,
@@ -208,6 +226,11 @@ impl SweepSpec {
                 "sweep.reuse_tolerance_mm",
                 self.reuse_tolerance_mm,
                 "the profile change below which wear loads are reused (0: never)",
+            ),
+            (
+                "sweep.continued_sample_m",
+                self.continued_sample_m,
+                "the distance a load update samples on consecutive track (0: fresh runs)",
             ),
         ] {
             if !value.is_finite() {

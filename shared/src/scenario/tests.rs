@@ -765,3 +765,39 @@ fn the_early_stop_against_the_mean_rate_can_be_switched_off_and_is_the_default()
     let e = error_of(&edited(line, "early_stop_at_mean_rate = 1 "));
     assert_names(&e, &["early_stop_at_mean_rate"]);
 }
+
+#[test]
+fn the_continued_sample_is_read_its_default_implied_and_a_negative_one_rejected() {
+    let line = "# continued_sample_m = 0.0 ";
+    let paper = Scenario::paper();
+    let default = crate::mileage::WearModelSettings::default().continued_sample_m;
+    assert_eq!(default, 50.0);
+    assert_eq!(paper.sweep.continued_sample_m, default);
+    let fresh =
+        Scenario::from_toml_str(&edited(line, "continued_sample_m = 0.0 "), "p.toml").unwrap();
+    let study = crate::mileage::study::Study::from_scenario(&fresh).unwrap();
+    assert_eq!(study.model.continued_sample_m, 0.0);
+    assert!(!study.model.continued());
+    assert_ne!(fresh.hash_hex().unwrap(), paper.hash_hex().unwrap());
+    let longer =
+        Scenario::from_toml_str(&edited(line, "continued_sample_m = 80.0 "), "p.toml").unwrap();
+    let study = crate::mileage::study::Study::from_scenario(&longer).unwrap();
+    assert_eq!(study.model.continued_sample_m, 80.0);
+    // Writing the default is the same scenario; `scenario show --full` prints it.
+    let same =
+        Scenario::from_toml_str(&edited(line, "continued_sample_m = 50.0 "), "p.toml").unwrap();
+    assert_eq!(same.hash_hex().unwrap(), paper.hash_hex().unwrap());
+    let full = paper.to_full_toml_string().unwrap();
+    assert!(full.contains("\ncontinued_sample_m = 50.0\n"), "{full}");
+    assert_eq!(
+        Scenario::from_toml_str(&full, "full.toml")
+            .unwrap()
+            .hash_hex()
+            .unwrap(),
+        paper.hash_hex().unwrap()
+    );
+    let own = fresh.to_full_toml_string().unwrap();
+    assert_eq!(own.matches("continued_sample_m").count(), 1, "{own}");
+    let e = error_of(&edited(line, "continued_sample_m = -5.0 "));
+    assert_names(&e, &["sweep.continued_sample_m", "-5", "negative"]);
+}

@@ -318,28 +318,68 @@ fn cosine_sum(seed: u64, stream: u64, n: usize, s: &IrregularitySettings) -> Vec
     let o_min = two_pi / s.max_wavelength_m;
     let o_max = two_pi / s.min_wavelength_m;
     let d_o = (o_max - o_min) / s.components as f64;
-    let mut out = vec![0.0; n];
-    for k in 0..s.components {
-        let omega = o_min + d_o * (k as f64 + rng.random::<f64>());
-        let phase = two_pi * rng.random::<f64>();
-        let amp = (2.0 * b176_alignment_psd(s.level, omega) * d_o).sqrt();
-        // Phasor recursion z_{i+1} = z_i·e^{iΩΔs}; re-seeded every 256 samples so rounding
-        // never accumulates.
-        let (ds_s, ds_c) = (omega * s.grid_step_m).sin_cos();
-        let mut i = 0;
-        while i < n {
-            let (mut zs, mut zc) = (omega * s.grid_step_m * i as f64 + phase).sin_cos();
-            let end = (i + 256).min(n);
-            for v in &mut out[i..end] {
-                *v += amp * zc;
-                let nc = zc * ds_c - zs * ds_s;
-                zs = zs * ds_c + zc * ds_s;
-                zc = nc;
+    let waves: Vec<Wave> = (0..s.components)
+        .map(|k| {
+            let omega = o_min + d_o * (k as f64 + rng.random::<f64>());
+            let phase = two_pi * rng.random::<f64>();
+            let (ds_s, ds_c) = (omega * s.grid_step_m).sin_cos();
+            Wave {
+                omega_step: omega * s.grid_step_m,
+                phase,
+                amp: (2.0 * b176_alignment_psd(s.level, omega) * d_o).sqrt(),
+                ds_s,
+                ds_c,
             }
-            i = end;
-        }
+        })
+        .collect();
+    let mut out = vec![0.0; n];
+    // Four waves at a time: four independent phasor recursions in flight instead of one
+    // long chain of dependent products. Every sample still adds the waves in their
+    // order, so the sums are those of one wave after the other, bit for bit.
+    let (quads, rest) = waves.as_chunks::<4>();
+    for quad in quads {
+        add_waves(&mut out, quad);
+    }
+    for wave in rest {
+        add_waves(&mut out, std::array::from_ref(wave));
     }
     out
+}
+
+/// One cosine component of a process: Ω·step, phase, amplitude and the rotation
+/// e^{iΩ·step} of its phasor.
+#[derive(Clone, Copy)]
+struct Wave {
+    omega_step: f64,
+    phase: f64,
+    amp: f64,
+    ds_s: f64,
+    ds_c: f64,
+}
+
+/// Adds `waves` (in their order, at every sample) to `out`. Phasor recursion
+/// z_{i+1} = z_i·e^{iΩΔs}, re-seeded every 256 samples so rounding never accumulates.
+#[inline(always)]
+fn add_waves<const N: usize>(out: &mut [f64], waves: &[Wave; N]) {
+    let n = out.len();
+    let mut i = 0;
+    while i < n {
+        let mut zs = [0.0; N];
+        let mut zc = [0.0; N];
+        for (k, w) in waves.iter().enumerate() {
+            (zs[k], zc[k]) = (w.omega_step * i as f64 + w.phase).sin_cos();
+        }
+        let end = (i + 256).min(n);
+        for v in &mut out[i..end] {
+            for (k, w) in waves.iter().enumerate() {
+                *v += w.amp * zc[k];
+                let nc = zc[k] * w.ds_c - zs[k] * w.ds_s;
+                zs[k] = zs[k] * w.ds_c + zc[k] * w.ds_s;
+                zc[k] = nc;
+            }
+        }
+        i = end;
+    }
 }
 
 #[cfg(test)]
