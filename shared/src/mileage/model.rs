@@ -580,7 +580,10 @@ mod tests {
         );
         let (c, d, sampled) = twice(true);
         assert_eq!(c, a, "the first run of a kind starts afresh");
-        assert!((sampled - 120.0).abs() < 0.5, "two samples of 60 m: {sampled}");
+        assert!(
+            (sampled - 120.0).abs() < 0.5,
+            "two samples of 60 m: {sampled}"
+        );
         assert_ne!(d, c, "the second run samples the stretch after the first");
         assert_eq!(
             twice(true),

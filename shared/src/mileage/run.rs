@@ -97,7 +97,9 @@ pub struct MileageSettings {
     /// tolerance × mean × its length to the step's error, so all such kinds together
     /// at most tolerance × the step's wear, and straight track stops after its
     /// shortest sample instead of running to the cap with a relative tolerance on a
-    /// rate 100× below the curves'. False: every kind to its own rate.
+    /// rate 100× below the curves'. False: every kind to its own rate. Fresh runs only
+    /// (`WearModelSettings::continued_sample_m` = 0, and a kind's first run): a continued
+    /// update samples its fixed distance.
     pub early_stop_at_mean_rate: bool,
     /// Largest wear depth along the profile normal that one profile update may remove
     /// from any wheel, mm (default 0: no bound, every step is one update as in the

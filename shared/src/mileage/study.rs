@@ -600,7 +600,16 @@ mod tests {
         cases: &[(&[Section], f64, u64)],
         reference: impl Fn(&mut Study) + Sync,
     ) -> Vec<(f64, RunCost, RunCost)> {
-        let default = Study::default();
+        pairs_against(Study::default(), cases, reference)
+    }
+
+    /// Pairs of runs (relative difference of μ, reference cost, cost) of `default`
+    /// against `default` changed by `reference`.
+    fn pairs_against(
+        default: Study,
+        cases: &[(&[Section], f64, u64)],
+        reference: impl Fn(&mut Study) + Sync,
+    ) -> Vec<(f64, RunCost, RunCost)> {
         let s = default.vehicle_stiffness_mn_per_m();
         on_all_cores(cases, |&(line, km, seed)| {
             let mut f = default.clone();
@@ -695,13 +704,35 @@ mod tests {
         // The early stop against the step's mean wear rate (`early_stop_at_mean_rate`)
         // against each kind's own rate, the built-in regional line at ΔS = 1500 km,
         // seeds 0–3. Measured 2026-12-21: −0.5 / +1.5 / +0.3 / +2.3 %, mean +0.9 ± 0.6 %,
-        // sampled distance 391–406 km instead of 432–489 km. ~2 min on 2 cores.
+        // sampled distance 391–406 km instead of 432–489 km. ~2 min on 2 cores. The
+        // early stop decides the length of fresh runs only (a continued update samples
+        // a fixed distance), so both sides run afresh.
         assert!(Study::default().mileage.early_stop_at_mean_rate);
+        let mut fresh = Study::default();
+        fresh.model.continued_sample_m = 0.0;
         let line = regional_line();
         let cases: Vec<(&[Section], f64, u64)> =
             (0..4).map(|seed| (line.as_slice(), 1500.0, seed)).collect();
-        let pairs = pairs_against_default(&cases, |n| n.mileage.early_stop_at_mean_rate = false);
+        let pairs = pairs_against(fresh, &cases, |n| n.mileage.early_stop_at_mean_rate = false);
         assert_the_mileage_is_kept(&pairs, |c| c.simulated_km, 0.08);
+    }
+
+    #[test]
+    fn sampling_each_update_on_consecutive_track_on_the_built_in_line_moves_the_mileage_by_less_than_2_percent()
+     {
+        // Load updates of 50 m each, every kind going on from its previous run on the next
+        // piece of its track (`continued_sample_m`), against fresh runs from the steady
+        // curving state on the kind's first stretch with the early stop (≥ 150 m), the
+        // built-in regional line at ΔS = 1500 km, seeds 0–5. Measured 2026-12-21:
+        // −5.5 / +3.6 / +1.7 / +2.6 / +1.5 / −2.5 % (seeds 6–7: +2.2 / +1.0; mean of the
+        // eight +0.58 ± 1.07 %), 81–88 km sampled instead of 373–416 km. ~2 min on 2
+        // cores.
+        assert_eq!(Study::default().model.continued_sample_m, 50.0);
+        let line = regional_line();
+        let cases: Vec<(&[Section], f64, u64)> =
+            (0..6).map(|seed| (line.as_slice(), 1500.0, seed)).collect();
+        let pairs = pairs_against_default(&cases, |n| n.model.continued_sample_m = 0.0);
+        assert_the_mileage_is_kept(&pairs, |c| c.simulated_km, 0.7);
     }
 
     #[test]

@@ -76,7 +76,8 @@ pub struct SweepSpec {
     /// A section kind's run stops early once its wear rate has settled to the early
     /// stop's tolerance of the larger of its own rate and the step's mean rate (default
     /// true, see `MileageSettings::early_stop_at_mean_rate`; false: of its own rate, as
-    /// builds before 2026-12-21 did).
+    /// builds before 2026-12-21 did). Fresh runs only: with `continued_sample_m` > 0
+    /// every update samples that fixed distance.
     #[serde(default = "default_true", skip_serializing_if = "is_true")]
     pub early_stop_at_mean_rate: bool,
     /// Distance each load update of a section kind samples, m, continuing the kind's
