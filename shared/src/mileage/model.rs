@@ -48,9 +48,10 @@ pub struct WearModelSettings {
     /// default 50 m. The kind's run continues from the end state and track position of
     /// its previous run (no steady solve, no transient), so the updates of a
     /// realization sample one long irregularity realization piece after piece and the
-    /// wear they sum averages over all of it (≥ 4 km per curve kind of the paper study),
-    /// while each update's own sampling error is independent of the next one's and
-    /// averages out over the steps. 0: every update runs afresh from the steady curving
+    /// wear they sum averages over all of it (km of track per kind: seed 1 of the paper
+    /// study makes 852 updates of 50 m over its kinds and directions), while each
+    /// update's own sampling error is independent of the next one's and averages out
+    /// over the steps. 0: every update runs afresh from the steady curving
     /// state on the kind's first stretch until its rate settles (the early stop of
     /// `section`, ≥ 150 m; model revision 5 and before), the same 150–500 m in every
     /// step. Measured against that (2026-12-21): paper realizations, seeds 1–16, μ
