@@ -9,4 +9,5 @@ pub mod creep;
 pub mod geometry;
 pub mod hertz;
 pub mod kalker;
+pub(crate) mod slopes;
 pub mod table;

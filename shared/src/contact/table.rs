@@ -19,7 +19,9 @@
 //!   for a convex surface (rail crown, wheel flange root is concave: negative).
 
 use crate::contact::geometry::NO_FLANGE_GAP_MM;
+use crate::contact::slopes::SlopeTable;
 use serde::{Deserialize, Serialize};
+use std::sync::OnceLock;
 
 /// Contact of one wheel on its rail at one lateral shift of the wheelset.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -79,11 +81,23 @@ pub struct WheelsetContactState {
 }
 
 /// A contact table: states sampled on an equidistant grid of lateral shifts.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct WheelsetContactTable {
     first_shift_mm: f64,
     step_mm: f64,
     states: Vec<WheelsetContactState>,
+    /// The interval slopes the dynamics reads, made on first use (a function of the
+    /// samples, so not part of the table's value).
+    #[serde(skip)]
+    slopes: OnceLock<SlopeTable>,
+}
+
+impl PartialEq for WheelsetContactTable {
+    fn eq(&self, other: &Self) -> bool {
+        self.first_shift_mm == other.first_shift_mm
+            && self.step_mm == other.step_mm
+            && self.states == other.states
+    }
 }
 
 /// Why a table could not be assembled from samples.
@@ -112,6 +126,7 @@ impl WheelsetContactTable {
             first_shift_mm,
             step_mm,
             states,
+            slopes: OnceLock::new(),
         })
     }
 
@@ -153,11 +168,18 @@ impl WheelsetContactTable {
             first_shift_mm: self.first_shift_mm,
             step_mm: self.step_mm,
             states,
+            slopes: OnceLock::new(),
         })
     }
 
     pub fn step_mm(&self) -> f64 {
         self.step_mm
+    }
+
+    /// The slopes of every interval and the trigonometry of every sample, made on the
+    /// first call: every section run of a wear step on this table reads the same ones.
+    pub(crate) fn slopes(&self) -> &SlopeTable {
+        self.slopes.get_or_init(|| SlopeTable::of(self))
     }
 
     pub fn states(&self) -> &[WheelsetContactState] {
@@ -365,6 +387,36 @@ mod tests {
         assert_eq!(t.lookup(9.0).right.rolling_radius_mm, 40.0);
         assert_eq!(t.lookup(f64::NAN).right.rolling_radius_mm, 10.0);
         assert_eq!(t.last_shift_mm(), 1.0);
+    }
+
+    #[test]
+    fn the_slopes_are_made_once_from_the_samples_and_are_not_part_of_the_value() {
+        let t = WheelsetContactTable::from_samples(
+            -1.0,
+            1.0,
+            vec![
+                state_with_radius(10.0),
+                state_with_radius(20.0),
+                state_with_radius(40.0),
+            ],
+        )
+        .unwrap();
+        let fresh = t.clone();
+        let slopes = t.slopes();
+        assert!(
+            std::ptr::eq(slopes, t.slopes()),
+            "made on the first call only"
+        );
+        // Interval k holds (r_{k+1} − r_k)/step of both wheels.
+        assert_eq!(slopes.at(0.5).radius, [20.0, 10.0]);
+        assert_eq!(slopes.at(1.5).radius, [40.0, 20.0]);
+        assert_eq!(t, fresh, "a table with its slopes made equals one without");
+        let json = serde_json::to_string(&t).unwrap();
+        let back: WheelsetContactTable = serde_json::from_str(&json).unwrap();
+        assert_eq!(back, t);
+        assert_eq!(back.slopes(), slopes, "made again from the same samples");
+        let mirror = t.mirrored().unwrap();
+        assert_eq!(mirror.slopes().at(0.5).radius, [-20.0, -40.0]);
     }
 
     #[test]

@@ -70,9 +70,9 @@
 //! the step.
 
 use crate::contact::creep::{CreepInput, creep_forces};
-use crate::contact::geometry::NO_FLANGE_GAP_MM;
 use crate::contact::kalker::KalkerCoefficients;
-use crate::contact::table::{WheelContact, WheelsetContactState, WheelsetContactTable};
+use crate::contact::slopes::SlopeTable;
+use crate::contact::table::{WheelContact, WheelsetContactTable};
 use crate::track::irregularity::Irregularity;
 use crate::track::section::{CurveDirection, Section};
 use crate::track::settings::TrackDynamics;
@@ -268,9 +268,8 @@ pub struct VehicleModel<'a> {
     lateral_accel_m_per_s2: f64,
     torque_nm: [f64; 4],
     veh: VehicleParams,
-    /// Interval slopes of the distinct tables, and which one each wheelset uses.
-    slopes: Vec<SlopeTable>,
-    slope_of: [usize; 4],
+    /// Interval slopes of each wheelset's table (made once per table).
+    slopes: [&'a SlopeTable; 4],
     // Scratch of one step.
     force: [f64; N_DOF],
     k_blk: [[f64; BLOCK * BLOCK]; 2],
@@ -293,132 +292,6 @@ pub struct VehicleModel<'a> {
     potential_j: f64,
     power: EnergyLedger,
     ledger: EnergyLedger,
-}
-
-/// Slopes of a table at one shift, per mm of shift.
-#[derive(Clone, Copy, Default)]
-struct TableSlopes {
-    radius: [f64; 2],
-    tan_angle_per_mm: [f64; 2],
-    gap: [f64; 2],
-}
-
-/// Slopes of every interval of a contact table (interval k between samples k and k+1),
-/// computed once per section run: the integrator reads one entry per wheelset and step
-/// instead of evaluating four tangents.
-/// Indexed by the position on its table's grid (`WheelsetContactTable::position`).
-struct SlopeTable {
-    slopes: Vec<TableSlopes>,
-    /// Below the first and beyond the last sample: the contacts are held, the flange
-    /// gaps go on with the shift (`WheelsetContactTable::flange_gaps_at`).
-    beyond: [TableSlopes; 2],
-    /// Per sample and side (0 left, 1 right): tread contact angle δ, sin δ, cos δ.
-    tread_trig: Vec<[[f64; 3]; 2]>,
-}
-
-impl SlopeTable {
-    fn of(t: &WheelsetContactTable) -> Self {
-        let h = t.step_mm();
-        let d = |x: f64, y: f64| (y - x) / h;
-        let slopes = t
-            .states()
-            .windows(2)
-            .map(|w| {
-                let (a, b) = (&w[0], &w[1]);
-                TableSlopes {
-                    radius: [
-                        d(a.left.rolling_radius_mm, b.left.rolling_radius_mm),
-                        d(a.right.rolling_radius_mm, b.right.rolling_radius_mm),
-                    ],
-                    tan_angle_per_mm: [
-                        d(
-                            a.left.contact_angle_rad.tan(),
-                            b.left.contact_angle_rad.tan(),
-                        ),
-                        d(
-                            a.right.contact_angle_rad.tan(),
-                            b.right.contact_angle_rad.tan(),
-                        ),
-                    ],
-                    gap: [
-                        d(a.left_flange.gap_mm, b.left_flange.gap_mm),
-                        d(a.right_flange.gap_mm, b.right_flange.gap_mm),
-                    ],
-                }
-            })
-            .collect();
-        let trig = |d: f64| {
-            let (sd, cd) = d.sin_cos();
-            [d, sd, cd]
-        };
-        let tread_trig = t
-            .states()
-            .iter()
-            .map(|s| {
-                [
-                    trig(s.left.contact_angle_rad),
-                    trig(s.right.contact_angle_rad),
-                ]
-            })
-            .collect();
-        let beyond = |s: &WheelsetContactState| TableSlopes {
-            radius: [0.0; 2],
-            tan_angle_per_mm: [0.0; 2],
-            gap: [
-                if s.left_flange.gap_mm >= NO_FLANGE_GAP_MM {
-                    0.0
-                } else {
-                    1.0
-                },
-                if s.right_flange.gap_mm >= NO_FLANGE_GAP_MM {
-                    0.0
-                } else {
-                    -1.0
-                },
-            ],
-        };
-        let states = t.states();
-        Self {
-            slopes,
-            beyond: [beyond(&states[0]), beyond(&states[states.len() - 1])],
-            tread_trig,
-        }
-    }
-
-    /// sin δ and cos δ of the tread contact angle `delta` that the table interpolated at
-    /// its position `u`, from the nearest sample's δ_k by the angle-sum formula with a short
-    /// Taylor series for the small difference e = δ − δ_k (exact to rounding for
-    /// |e| ≤ 0.05 rad: the first neglected terms are e⁹/9! and e¹⁰/10! < 1e-17); a larger
-    /// difference (a jump of the contact point between samples) takes `sin_cos`.
-    #[inline(always)]
-    fn tread_sin_cos(&self, u: f64, side: usize, delta: f64) -> (f64, f64) {
-        let u = u.max(0.0);
-        let k = ((u + 0.5) as usize).min(self.tread_trig.len() - 1);
-        let [dk, sk, ck] = self.tread_trig[k][side];
-        let e = delta - dk;
-        if e.abs() > 0.05 || e.is_nan() {
-            return delta.sin_cos();
-        }
-        let e2 = e * e;
-        let se = e * (1.0 - e2 / 6.0 * (1.0 - e2 / 20.0 * (1.0 - e2 / 42.0)));
-        let ce = 1.0 - e2 / 2.0 * (1.0 - e2 / 12.0 * (1.0 - e2 / 30.0 * (1.0 - e2 / 56.0)));
-        (sk * ce + ck * se, ck * ce - sk * se)
-    }
-
-    /// The slopes of the interval holding the table position `u`
-    /// (`WheelsetContactTable::position`; those of the held ends beyond the table).
-    #[inline(always)]
-    fn at(&self, u: f64) -> TableSlopes {
-        if u < 0.0 {
-            return self.beyond[0];
-        }
-        if u >= self.slopes.len() as f64 {
-            return self.beyond[1];
-        }
-        // NaN falls through to the first interval.
-        let k = (u.max(0.0) as usize).min(self.slopes.len() - 1);
-        self.slopes[k]
-    }
 }
 
 /// Cube root of a positive finite `x` (NaN, zero, negative and infinite inputs go to
@@ -586,20 +459,9 @@ impl<'a> VehicleModel<'a> {
         } else {
             (q0, q0)
         };
-        let mut slopes: Vec<SlopeTable> = Vec::new();
-        let mut slope_of = [0; 4];
-        for (w, t) in tables.iter().enumerate() {
-            slope_of[w] = match tables[..w].iter().position(|u| std::ptr::eq(*u, *t)) {
-                Some(k) => slope_of[k],
-                None => {
-                    slopes.push(SlopeTable::of(t));
-                    slopes.len() - 1
-                }
-            };
-        }
+        let slopes = tables.map(|t| t.slopes());
         let mut model = Self {
             slopes,
-            slope_of,
             tables,
             irregularity,
             track: *track,
@@ -971,7 +833,7 @@ impl<'a> VehicleModel<'a> {
         let point = table.point_at(pos, shift_mm);
         let treads = table.treads_at(point);
         let gaps_mm = table.flange_gaps_at(point);
-        let slopes = self.slopes[self.slope_of[w]].at(pos);
+        let slopes = self.slopes[w].at(pos);
         out.shift_m[w] = shift_m;
         out.yaw_rad[w] = st.q[ipsi];
         let psi = st.q[ipsi];
@@ -1077,7 +939,7 @@ impl<'a> VehicleModel<'a> {
         }
         // The tread patch geometry of both wheels side by side: two independent chains of
         // trigonometry, division and cube root that the processor overlaps.
-        let trig = &self.slopes[self.slope_of[w]];
+        let trig = self.slopes[w];
         let (sd2, cd2) = (
             trig.tread_sin_cos(pos, 0, treads[0].contact_angle_rad),
             trig.tread_sin_cos(pos, 1, treads[1].contact_angle_rad),
@@ -1826,7 +1688,7 @@ mod tests {
             &Default::default(),
         )
         .unwrap();
-        let trig = SlopeTable::of(&table);
+        let trig = table.slopes();
         let mut shift = table.first_shift_mm() - 1.0;
         while shift < table.last_shift_mm() + 1.0 {
             let st = table.lookup(shift);
@@ -2153,7 +2015,6 @@ mod tests {
             m.step(&mut st, s, &mut out);
             s += m.speed_m_per_s() * m.time_step_s();
         }
-        m.perfect_track = false;
         assert!(out.flange.iter().any(|f| f.active), "must run on a flange");
         for i in (0..N_DOF).filter(|i| !is_spin_dof(*i)) {
             assert!(
