@@ -368,9 +368,9 @@ mod tests {
         s
     }
 
-    #[test]
-    fn lookup_interpolates_linearly_and_holds_at_ends() {
-        let t = WheelsetContactTable::from_samples(
+    /// Radii 10, 20, 40 mm (right wheel; twice that on the left) at shifts −1, 0, 1 mm.
+    fn three_samples() -> WheelsetContactTable {
+        WheelsetContactTable::from_samples(
             -1.0,
             1.0,
             vec![
@@ -379,7 +379,12 @@ mod tests {
                 state_with_radius(40.0),
             ],
         )
-        .unwrap();
+        .unwrap()
+    }
+
+    #[test]
+    fn lookup_interpolates_linearly_and_holds_at_ends() {
+        let t = three_samples();
         assert_eq!(t.lookup(-0.5).right.rolling_radius_mm, 15.0);
         assert_eq!(t.lookup(0.25).right.rolling_radius_mm, 25.0);
         assert_eq!(t.lookup(0.25).left.rolling_radius_mm, 50.0);
@@ -391,16 +396,7 @@ mod tests {
 
     #[test]
     fn the_slopes_are_made_once_from_the_samples_and_are_not_part_of_the_value() {
-        let t = WheelsetContactTable::from_samples(
-            -1.0,
-            1.0,
-            vec![
-                state_with_radius(10.0),
-                state_with_radius(20.0),
-                state_with_radius(40.0),
-            ],
-        )
-        .unwrap();
+        let t = three_samples();
         let fresh = t.clone();
         let slopes = t.slopes();
         assert!(
