@@ -70,12 +70,26 @@ impl WearModelSettings {
         self.continued_sample_m > 0.0
     }
 
+    /// The longest continued sample a kind's track holds after a fresh run's
+    /// transient, m (a sample must be shorter).
+    pub fn longest_continued_sample_m(&self) -> f64 {
+        self.continued_track_m - self.section.transient_m
+    }
+
     /// Checks the settings that no other type checks.
     pub fn validate(&self) -> Result<(), MileageError> {
         let s = self.continued_sample_m;
         if !(s.is_finite() && s >= 0.0) {
             return Err(MileageError::Input(format!(
                 "continued_sample_m must be ≥ 0 m (0: fresh runs), got {s}"
+            )));
+        }
+        let longest = self.longest_continued_sample_m();
+        if self.continued() && s >= longest {
+            return Err(MileageError::Input(format!(
+                "continued_sample_m = {s} m must be shorter than {longest} m (the {} m of \
+                 track each section kind continues on, less its {} m transient)",
+                self.continued_track_m, self.section.transient_m
             )));
         }
         Ok(())
@@ -557,6 +571,37 @@ mod tests {
         assert_eq!(f1, f2);
         assert_eq!(r1, r2);
         assert!(f1.wheel_total_mg_per_m(0) > 0.0);
+    }
+
+    #[test]
+    fn a_continued_sample_longer_than_its_track_or_negative_is_refused_by_name() {
+        let refused = |sample: f64| {
+            let settings = WearModelSettings {
+                continued_sample_m: sample,
+                ..WearModelSettings::default()
+            };
+            let e = DynamicsWearModel::new(
+                VehicleParams::default(),
+                Profile::uic60(),
+                settings,
+                BTreeMap::new(),
+                7,
+            )
+            .err()
+            .map(|e| e.to_string())
+            .unwrap_or_default();
+            assert!(e.contains("continued_sample_m"), "{sample}: {e}");
+            e
+        };
+        let long = refused(5000.0);
+        assert!(long.contains("4970") && long.contains("5000"), "{long}");
+        assert!(refused(-1.0).contains("-1"));
+        assert!(refused(f64::NAN).contains("NaN"));
+        let fits = WearModelSettings {
+            continued_sample_m: 4000.0,
+            ..WearModelSettings::default()
+        };
+        assert!(fits.validate().is_ok());
     }
 
     #[test]

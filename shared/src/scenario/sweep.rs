@@ -241,6 +241,19 @@ impl SweepSpec {
                 return Err(Invalid::new(key, Problem::Negative { value, quantity }));
             }
         }
+        let longest = crate::mileage::WearModelSettings::default().longest_continued_sample_m();
+        if self.continued_sample_m >= longest {
+            return Err(Invalid::new(
+                "sweep.continued_sample_m",
+                Problem::Rejected {
+                    reason: format!(
+                        "{} m is not shorter than the {longest} m of track a section kind \
+                         continues on (after its first run's transient)",
+                        self.continued_sample_m
+                    ),
+                },
+            ));
+        }
         if self.wear_step_km > self.distance_cap_km {
             return Err(Invalid::new(
                 "sweep.wear_step_km",

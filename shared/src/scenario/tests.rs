@@ -800,4 +800,6 @@ fn the_continued_sample_is_read_its_default_implied_and_a_negative_one_rejected(
     assert_eq!(own.matches("continued_sample_m").count(), 1, "{own}");
     let e = error_of(&edited(line, "continued_sample_m = -5.0 "));
     assert_names(&e, &["sweep.continued_sample_m", "-5", "negative"]);
+    let e = error_of(&edited(line, "continued_sample_m = 6000.0 "));
+    assert_names(&e, &["sweep.continued_sample_m", "6000", "4970"]);
 }
