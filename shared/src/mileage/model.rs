@@ -272,22 +272,18 @@ impl DynamicsWearModel {
         section.convergence_floor_mg_per_m = section
             .convergence_floor_mg_per_m
             .max(self.early_stop_floor_mg_per_m);
-        if self.settings.continued() {
-            // A fixed sample: the early stop's shortest and longest distance are one.
-            section.distance_m = self.settings.continued_sample_m;
-            section.min_distance_m = self.settings.continued_sample_m;
+        if !self.settings.continued() {
+            return run_section(input, &section, None);
         }
-        let section = &section;
-        if self.settings.continued() {
-            run_section_on_track(
-                input,
-                section,
-                self.ends.get(key),
-                self.settings.continued_track_m,
-            )
-        } else {
-            run_section(input, section, None)
-        }
+        // A fixed sample: the early stop's shortest and longest distance are one.
+        section.distance_m = self.settings.continued_sample_m;
+        section.min_distance_m = self.settings.continued_sample_m;
+        run_section_on_track(
+            input,
+            &section,
+            self.ends.get(key),
+            self.settings.continued_track_m,
+        )
     }
 
     /// The tables of `orientation` in running order, built now if the current profiles
