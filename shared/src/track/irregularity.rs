@@ -144,43 +144,12 @@ impl Irregularity {
         settings: &IrregularitySettings,
     ) -> Result<Self, IrregularityError> {
         let s = settings;
-        if !(s.min_wavelength_m > 0.0 && s.max_wavelength_m > s.min_wavelength_m) {
-            return Err(IrregularityError::BadWavelengths {
-                min: s.min_wavelength_m,
-                max: s.max_wavelength_m,
-            });
-        }
-        if !(-1.0..=1.0).contains(&s.rail_correlation) {
-            return Err(IrregularityError::BadCorrelation(s.rail_correlation));
-        }
-        if !(s.grid_step_m > 0.0 && s.grid_step_m <= s.min_wavelength_m / 4.0) {
-            return Err(IrregularityError::BadGridStep(s.grid_step_m));
-        }
-        if !(length_m.is_finite() && length_m > 0.0) {
-            return Err(IrregularityError::BadLength(length_m));
-        }
-        if s.components == 0 {
-            return Err(IrregularityError::NoComponents);
-        }
+        check(length_m, s)?;
         if s.level == IrregularityLevel::None {
             return Ok(Self::perfect());
         }
-        let n = (length_m / s.grid_step_m).ceil() as usize + 2;
-        let a_proc = cosine_sum(seed, 0, n, s);
-        let b_proc = cosine_sum(seed, 1, n, s);
-        let alpha = ((1.0 + s.rail_correlation) / 2.0).sqrt();
-        let beta = ((1.0 - s.rail_correlation) / 2.0).sqrt();
-        let left_m = a_proc
-            .iter()
-            .zip(&b_proc)
-            .map(|(a, b)| alpha * a + beta * b)
-            .collect();
-        let right_m = a_proc
-            .iter()
-            .zip(&b_proc)
-            .map(|(a, b)| alpha * a - beta * b)
-            .collect();
-        Ok(Self::of_samples(s.grid_step_m, left_m, right_m))
+        let n = sample_count(length_m, s);
+        Ok(Rails::generate(seed, n, s).irregularity(s))
     }
 
     /// [`Irregularity::generate`] through a small per-thread cache: a realization is a pure
@@ -194,18 +163,69 @@ impl Irregularity {
         length_m: f64,
         settings: &IrregularitySettings,
     ) -> Result<std::rc::Rc<Self>, IrregularityError> {
+        Self::cached_to(seed, length_m, length_m, settings)
+    }
+
+    /// [`Irregularity::cached`], but only its first `reach_m` (at least) need be
+    /// generated yet: the value equals the full realization's bit for bit at every
+    /// s ≤ `reach_m`, and beyond its tabulated part it is held. A continued section
+    /// kind samples its 5 000 m track piece by piece, often using only its first
+    /// kilometre, so its realization is made (and extended) in pieces of
+    /// [`PIECE_SAMPLES`] samples as the runs reach them.
+    pub fn cached_to(
+        seed: u64,
+        length_m: f64,
+        reach_m: f64,
+        settings: &IrregularitySettings,
+    ) -> Result<std::rc::Rc<Self>, IrregularityError> {
         let key = CacheKey::new(seed, length_m, settings);
-        if let Some(hit) =
-            CACHE.with_borrow(|c| c.iter().find(|(k, _)| *k == key).map(|(_, v)| v.clone()))
-        {
-            return Ok(hit);
+        let s = settings;
+        // The samples the reach needs (the knot beyond it too, whose slope is a
+        // central difference only when its neighbour exists), in whole pieces.
+        let full = sample_count(length_m, s);
+        let need = |rails: Option<&Rails>| {
+            let want = ((reach_m.max(0.0) / s.grid_step_m).ceil() as usize + 3)
+                .div_ceil(PIECE_SAMPLES)
+                * PIECE_SAMPLES;
+            let have = rails.map_or(0, |r| r.a.len());
+            (have < full && have < want).then_some(want.min(full))
+        };
+        let hit = CACHE.with_borrow(|c| {
+            c.iter()
+                .find(|e| e.key == key)
+                .map(|e| (e.irr.clone(), need(Some(&e.rails))))
+        });
+        match hit {
+            Some((irr, None)) => return Ok(irr),
+            Some((_, Some(n))) => {
+                let irr = CACHE.with_borrow_mut(|c| {
+                    let e = c.iter_mut().find(|e| e.key == key)?;
+                    e.rails.extend(seed, n, s);
+                    e.irr = std::rc::Rc::new(e.rails.irregularity(s));
+                    Some(e.irr.clone())
+                });
+                if let Some(irr) = irr {
+                    return Ok(irr);
+                }
+            }
+            None => {}
         }
-        let irr = std::rc::Rc::new(Self::generate(seed, length_m, settings)?);
+        check(length_m, s)?;
+        if s.level == IrregularityLevel::None {
+            return Ok(std::rc::Rc::new(Self::perfect()));
+        }
+        let n = need(None).unwrap_or(full);
+        let rails = Rails::generate(seed, n, s);
+        let irr = std::rc::Rc::new(rails.irregularity(s));
         CACHE.with_borrow_mut(|c| {
             if c.len() >= IRREGULARITY_CACHE_ENTRIES {
                 c.remove(0);
             }
-            c.push((key, irr.clone()));
+            c.push(CacheEntry {
+                key,
+                rails,
+                irr: irr.clone(),
+            });
         });
         Ok(irr)
     }
@@ -239,6 +259,29 @@ impl Irregularity {
     }
 }
 
+/// Why `settings` cannot make a realization of `length_m`, if they cannot.
+fn check(length_m: f64, s: &IrregularitySettings) -> Result<(), IrregularityError> {
+    if !(s.min_wavelength_m > 0.0 && s.max_wavelength_m > s.min_wavelength_m) {
+        return Err(IrregularityError::BadWavelengths {
+            min: s.min_wavelength_m,
+            max: s.max_wavelength_m,
+        });
+    }
+    if !(-1.0..=1.0).contains(&s.rail_correlation) {
+        return Err(IrregularityError::BadCorrelation(s.rail_correlation));
+    }
+    if !(s.grid_step_m > 0.0 && s.grid_step_m <= s.min_wavelength_m / 4.0) {
+        return Err(IrregularityError::BadGridStep(s.grid_step_m));
+    }
+    if !(length_m.is_finite() && length_m > 0.0) {
+        return Err(IrregularityError::BadLength(length_m));
+    }
+    if s.components == 0 {
+        return Err(IrregularityError::NoComponents);
+    }
+    Ok(())
+}
+
 /// Realizations a thread's cache holds (oldest dropped first): more than the directed
 /// section kinds of a typical network.
 pub const IRREGULARITY_CACHE_ENTRIES: usize = 64;
@@ -269,7 +312,66 @@ impl CacheKey {
     }
 }
 
-type Cache = Vec<(CacheKey, std::rc::Rc<Irregularity>)>;
+/// A cached realization: the two processes' samples generated so far and the
+/// irregularity made of them.
+struct CacheEntry {
+    key: CacheKey,
+    rails: Rails,
+    irr: std::rc::Rc<Irregularity>,
+}
+
+type Cache = Vec<CacheEntry>;
+
+/// Samples a cached realization is generated (and extended) by: whole re-seeding blocks
+/// of the cosine sums, so that a piece made later is the same, bit for bit, as if made
+/// at once (410 m at the default step).
+pub const PIECE_SAMPLES: usize = 8 * PHASOR_BLOCK;
+
+/// Samples of a realization of `length_m`.
+fn sample_count(length_m: f64, s: &IrregularitySettings) -> usize {
+    (length_m / s.grid_step_m).ceil() as usize + 2
+}
+
+/// The two independent processes' samples (from 0) of which both rails are mixed.
+struct Rails {
+    a: Vec<f64>,
+    b: Vec<f64>,
+}
+
+impl Rails {
+    fn generate(seed: u64, n: usize, s: &IrregularitySettings) -> Self {
+        let mut r = Self {
+            a: Vec::new(),
+            b: Vec::new(),
+        };
+        r.extend(seed, n, s);
+        r
+    }
+
+    /// Extends both processes to `n` samples.
+    fn extend(&mut self, seed: u64, n: usize, s: &IrregularitySettings) {
+        for (stream, proc) in [(0, &mut self.a), (1, &mut self.b)] {
+            let from = proc.len();
+            if n > from {
+                proc.resize(n, 0.0);
+                cosine_sum(seed, stream, from, &mut proc[from..], s);
+            }
+        }
+    }
+
+    fn irregularity(&self, s: &IrregularitySettings) -> Irregularity {
+        let alpha = ((1.0 + s.rail_correlation) / 2.0).sqrt();
+        let beta = ((1.0 - s.rail_correlation) / 2.0).sqrt();
+        let mix = |sign: f64| -> Vec<f64> {
+            self.a
+                .iter()
+                .zip(&self.b)
+                .map(|(a, b)| alpha * a + sign * (beta * b))
+                .collect()
+        };
+        Irregularity::of_samples(s.grid_step_m, mix(1.0), mix(-1.0))
+    }
+}
 
 thread_local! {
     static CACHE: std::cell::RefCell<Cache> = const { std::cell::RefCell::new(Vec::new()) };
@@ -309,8 +411,9 @@ fn hermite(y0: f64, m0: f64, y1: f64, m1: f64, t: f64, h: f64) -> (f64, f64) {
     (v, d / h)
 }
 
-/// One process: sum of cosines tabulated at k·step, k < n.
-fn cosine_sum(seed: u64, stream: u64, n: usize, s: &IrregularitySettings) -> Vec<f64> {
+/// One process: sum of cosines tabulated at k·step for k = from, from + 1, … into
+/// `out` (zeros), `from` a multiple of [`PHASOR_BLOCK`] (or 0).
+fn cosine_sum(seed: u64, stream: u64, from: usize, out: &mut [f64], s: &IrregularitySettings) {
     // A separate, reproducible stream per process; the seed keeps its own meaning.
     let mut rng =
         ChaCha8Rng::seed_from_u64(seed ^ (0x9E37_79B9_7F4A_7C15u64.wrapping_mul(stream + 1)));
@@ -332,18 +435,17 @@ fn cosine_sum(seed: u64, stream: u64, n: usize, s: &IrregularitySettings) -> Vec
             }
         })
         .collect();
-    let mut out = vec![0.0; n];
+    debug_assert_eq!(from % PHASOR_BLOCK, 0);
     // Four waves at a time: four independent phasor recursions in flight instead of one
     // long chain of dependent products. Every sample still adds the waves in their
     // order, so the sums are those of one wave after the other, bit for bit.
     let (quads, rest) = waves.as_chunks::<4>();
     for quad in quads {
-        add_waves(&mut out, quad);
+        add_waves(out, from, quad);
     }
     for wave in rest {
-        add_waves(&mut out, std::array::from_ref(wave));
+        add_waves(out, from, std::array::from_ref(wave));
     }
-    out
 }
 
 /// One cosine component of a process: Ω·step, phase, amplitude and the rotation
@@ -357,19 +459,23 @@ struct Wave {
     ds_c: f64,
 }
 
-/// Adds `waves` (in their order, at every sample) to `out`. Phasor recursion
-/// z_{i+1} = z_i·e^{iΩΔs}, re-seeded every 256 samples so rounding never accumulates.
+/// Samples between re-seedings of the phasor recursions.
+const PHASOR_BLOCK: usize = 256;
+
+/// Adds `waves` (in their order, at every sample) to `out`, which holds the samples
+/// from `from` on. Phasor recursion z_{i+1} = z_i·e^{iΩΔs}, re-seeded every
+/// [`PHASOR_BLOCK`] samples so rounding never accumulates.
 #[inline(always)]
-fn add_waves<const N: usize>(out: &mut [f64], waves: &[Wave; N]) {
+fn add_waves<const N: usize>(out: &mut [f64], from: usize, waves: &[Wave; N]) {
     let n = out.len();
     let mut i = 0;
     while i < n {
         let mut zs = [0.0; N];
         let mut zc = [0.0; N];
         for (k, w) in waves.iter().enumerate() {
-            (zs[k], zc[k]) = (w.omega_step * i as f64 + w.phase).sin_cos();
+            (zs[k], zc[k]) = (w.omega_step * (from + i) as f64 + w.phase).sin_cos();
         }
-        let end = (i + 256).min(n);
+        let end = (i + PHASOR_BLOCK).min(n);
         for v in &mut out[i..end] {
             for (k, w) in waves.iter().enumerate() {
                 *v += w.amp * zc[k];
@@ -424,6 +530,44 @@ mod tests {
             ..s
         };
         assert!(Irregularity::cached(11, 250.0, &bad).is_err());
+    }
+
+    #[test]
+    fn a_realization_made_in_pieces_equals_the_one_made_at_once_wherever_it_reaches() {
+        let s = IrregularitySettings::default();
+        let length_m = 2_000.0;
+        let whole = Irregularity::generate(21, length_m, &s).unwrap();
+        // A short reach, then one inside the same piece (a hit), then past it: two
+        // pieces (819 m at 0.2 m steps), then the rest.
+        let first = Irregularity::cached_to(21, length_m, 100.0, &s).unwrap();
+        let again = Irregularity::cached_to(21, length_m, 300.0, &s).unwrap();
+        assert!(
+            std::rc::Rc::ptr_eq(&first, &again),
+            "the first piece reaches 300 m"
+        );
+        let second = Irregularity::cached_to(21, length_m, 500.0, &s).unwrap();
+        assert_eq!(second.knots.len(), 2 * PIECE_SAMPLES);
+        for (irr, reach_m) in [(&first, 300.0), (&second, 500.0)] {
+            assert!(irr.knots.len() < whole.knots.len());
+            let mut x = 0.0;
+            while x <= reach_m {
+                let (got, want) = (irr.at(x), whole.at(x));
+                assert!(
+                    got.iter()
+                        .zip(&want)
+                        .all(|(g, w)| g.0.to_bits() == w.0.to_bits()
+                            && g.1.to_bits() == w.1.to_bits()),
+                    "at {x} m: {got:?} against {want:?}"
+                );
+                x += 0.173;
+            }
+        }
+        // Reaching the end makes it whole; so does the plain cache.
+        let all = Irregularity::cached_to(21, length_m, length_m, &s).unwrap();
+        assert_eq!(*all, whole);
+        assert_eq!(*Irregularity::cached(21, length_m, &s).unwrap(), whole);
+        // A bad length is refused whatever the reach.
+        assert!(Irregularity::cached_to(21, -1.0, 10.0, &s).is_err());
     }
 
     #[test]

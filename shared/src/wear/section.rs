@@ -308,6 +308,9 @@ fn rear_offset_m(input: &SectionInput<'_>) -> f64 {
     input.vehicle.semi_bogie_spacing_m + input.vehicle.semi_wheelbase_m
 }
 
+/// Track a run may read beyond its last centre position and front wheelset, m.
+const READ_MARGIN_M: f64 = 10.0;
+
 /// One run on an irregularity stretch of `stretch_m` (plus the vehicle's length), from
 /// `start` (else the steady curving state, or rest) with the vehicle's centre at
 /// `s_start_m`, discarding the first `transient_m`.
@@ -320,9 +323,13 @@ fn run_on_stretch(
     transient_m: f64,
 ) -> Result<SectionRun, SectionError> {
     let s0 = rear_offset_m(input);
-    let irr = Irregularity::cached(
+    // The front wheelset reads the track s0 ahead of the centre; the margin covers the
+    // run's rounding to whole steps and sample intervals (a few time steps).
+    let reach_m = s_start_m + transient_m + settings.distance_m + s0 + READ_MARGIN_M;
+    let irr = Irregularity::cached_to(
         input.seed,
         stretch_m + 2.0 * s0 + 1.0,
+        reach_m,
         &settings.irregularity,
     )?;
     let mut model = model_of(input, &irr, settings)?;
