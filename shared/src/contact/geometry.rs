@@ -10,10 +10,11 @@
 //! track's lateral coordinate. The wheels sit on the axle with their tread datums
 //! `back_to_back/2 + wheel_datum_from_flange_back_mm` from the wheelset centre. For a
 //! shift s and roll φ the vertical gap between each wheel and its rail is minimised
-//! over the wheel's profile (grid scan, then a bracketed refinement on the
-//! splines); the roll is the root of "left minimum gap = right minimum gap"
-//! (safeguarded Newton, the derivative from the envelope theorem) and the rise is
-//! minus that common gap.
+//! over the wheel's profile (grid scan, then the root of the gap's slope on the
+//! splines, or the end of the wheel's part it falls towards); the roll is the root of
+//! "left minimum gap = right minimum gap" (safeguarded Newton, the derivative from the
+//! envelope theorem) and the rise is minus that common gap. The flange clearance is
+//! minimised the same way.
 //!
 //! Tread / flange split. Each wheel profile is cut at its *flange root*: the first point,
 //! going from the tread datum towards the flange, where the profile's tangent angle
@@ -500,8 +501,11 @@ struct TrackRail {
     /// Gauge-side search start per band of a uniform height grid over [z_0, z_top]: the
     /// first node at or above the band's lower edge.
     gauge_start: Vec<usize>,
-    /// Height of one band, mm (0 when the gauge side has no height).
+    /// Height of one band, mm (0 when the gauge side has no height), and its inverse.
     gauge_band_mm: f64,
+    inv_band_per_mm: f64,
+    /// 1/(Z_k − Z_{k−1}) on the gauge side (0 where flat, and at k = 0), 1/mm.
+    inv_rise: Vec<f64>,
 }
 
 impl TrackRail {
@@ -551,6 +555,13 @@ impl TrackRail {
         let gauge_start = (0..bands)
             .map(|b| z[..=i_top].partition_point(|&v| v < z[0] + b as f64 * gauge_band_mm))
             .collect();
+        let inv_rise = (0..=i_top)
+            .map(|k| match k {
+                0 => 0.0,
+                _ if z[k] > z[k - 1] => 1.0 / (z[k] - z[k - 1]),
+                _ => 0.0,
+            })
+            .collect();
         Ok(Self {
             offset_mm: offset,
             z: crate::profile::spline::GridSpline::new(y0, grid_mm, z),
@@ -558,6 +569,8 @@ impl TrackRail {
             i_top,
             gauge_start,
             gauge_band_mm,
+            inv_band_per_mm: if rise > 0.0 { 1.0 / gauge_band_mm } else { 0.0 },
+            inv_rise,
         })
     }
 
@@ -568,7 +581,7 @@ impl TrackRail {
         let zs = self.z.values();
         let top = self.i_top;
         let mut k = if self.gauge_band_mm > 0.0 {
-            let b = ((z - zs[0]) / self.gauge_band_mm).max(0.0) as usize;
+            let b = ((z - zs[0]) * self.inv_band_per_mm).max(0.0) as usize;
             self.gauge_start[b.min(self.gauge_start.len() - 1)]
         } else {
             0
@@ -606,22 +619,27 @@ impl TrackRail {
 
     /// Track Y of the gauge side at height Z (right rail), if the gauge side spans it.
     fn gauge_y_at(&self, z: f64) -> Option<f64> {
+        self.gauge_point_at(z).map(|(y, _)| y)
+    }
+
+    /// [`Self::gauge_y_at`] and the rail's slope dZ/dY there.
+    fn gauge_point_at(&self, z: f64) -> Option<(f64, f64)> {
         let zs = self.z.values();
         if z > zs[self.i_top] || z < zs[0] {
             return None;
         }
-        // zs is increasing on [0, i_top]: the bracketing nodes, then Newton.
+        // zs is increasing on [0, i_top]: the bracketing nodes, the chord between them,
+        // then one Newton step. On the 0.05 mm grid the chord is off the curve by
+        // ≈ h²κ/8 ≈ 2e-5 mm at the gauge corner (κ ≈ 1/13 mm), the Newton step leaves
+        // ≈ κ·(2e-5)² ≈ 1e-10 mm: a second step only chased rounding. The slope is the
+        // Newton step's, taken 2e-5 mm away: ≈ 2e-6 off, below what the flange
+        // search resolves.
         let k = self.first_node_at_or_above(z).clamp(1, self.i_top.max(1));
-        let (z0, z1) = (zs[k - 1], zs[k]);
-        let t = if z1 > z0 { (z - z0) / (z1 - z0) } else { 0.0 };
-        let mut y = self.z.x0() + (k as f64 - 1.0 + t) * self.z.step();
-        for _ in 0..2 {
-            let (v, d) = self.z.eval2(y);
-            if d > 1e-9 {
-                y -= (v - z) / d;
-            }
-        }
-        Some(y + self.offset_mm)
+        let t = (z - zs[k - 1]) * self.inv_rise[k];
+        let y = self.z.x0() + (k as f64 - 1.0 + t) * self.z.step();
+        let (v, d) = self.z.eval2(y);
+        let y = if d > 1e-9 { y - (v - z) / d } else { y };
+        Some((y + self.offset_mm, d))
     }
 }
 
@@ -784,6 +802,23 @@ impl<'a> Solver<'a> {
         }
     }
 
+    /// [`Self::gauge_clearance`] of wheel point y_w placed for shift s, roll and yaw.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn flange_clearance(
+        &self,
+        w: &WheelSide,
+        s: f64,
+        sp: f64,
+        cp: f64,
+        yaw: f64,
+        h: f64,
+        y_w: f64,
+    ) -> f64 {
+        let pl = self.place(w, s, sp, cp, yaw, y_w);
+        self.gauge_clearance(w, pl.y, pl.z, h)
+    }
+
     /// Track (Y, Z) of wheel profile node k. Without yaw the wheel's height there is the
     /// grid value the spline passes through, read instead of evaluated: the scans of
     /// every table sample visit each node of both wheels.
@@ -850,18 +885,15 @@ impl<'a> Solver<'a> {
                 y0 + best.1 as f64 * dy
             }
         };
-        let a = (yk - dy).max(w.tread_lo);
-        let b = (yk + dy).min(w.tread_hi);
-        let y = self.refine_tread(w, s, sp, cp, yaw, a, b);
+        let bracket = ((yk - dy).max(w.tread_lo), (yk + dy).min(w.tread_hi));
+        let y = self.refine_tread(w, s, sp, cp, yaw, bracket, yk);
         let pl = self.place(w, s, sp, cp, yaw, y);
         let (zr, dzr) = self.rail_at(w.sign, pl.y)?;
         Some((y, pl.z - zr, pl.dz_phi - dzr * pl.dy_phi))
     }
 
-    /// Minimiser of the vertical gap in [a, b]: the root of its slope by Illinois
-    /// regula falsi when the slope brackets one (the common case, a few evaluations),
-    /// else Brent's bracketed search (minimum on the zone edge, or a yawed wheel whose
-    /// slope is not available in closed form).
+    /// Minimiser of the vertical gap in [a, b] around `centre` ([`refine_min`]; a
+    /// yawed wheel's slope is not available in closed form: Brent's search).
     #[allow(clippy::too_many_arguments)]
     fn refine_tread(
         &self,
@@ -870,12 +902,12 @@ impl<'a> Solver<'a> {
         sp: f64,
         cp: f64,
         yaw: f64,
-        a: f64,
-        b: f64,
+        (a, b): (f64, f64),
+        centre: f64,
     ) -> f64 {
-        let search = || bracketed_min(|y| self.gap(w, s, sp, cp, yaw, y), a, b);
+        let gap = |y: f64| self.gap(w, s, sp, cp, yaw, y);
         if yaw != 0.0 {
-            return search();
+            return bracketed_min(gap, a, b);
         }
         let slope = |y: f64| {
             let p = self.place(w, s, sp, cp, yaw, y);
@@ -884,40 +916,38 @@ impl<'a> Solver<'a> {
                 None => f64::NAN,
             }
         };
-        let (mut lo, mut hi) = (a, b);
-        let (mut f_lo, mut f_hi) = (slope(lo), slope(hi));
-        if !(f_lo < 0.0 && f_hi > 0.0) {
-            return search();
+        refine_min(gap, slope, (a, b), centre)
+    }
+
+    /// Minimiser of the flange's horizontal clearance in [a, b] around `centre`
+    /// ([`refine_min`]: where the flange is clear of the rail the clearance is least
+    /// at the flange root, the end of the flange part; Brent alone took ~34
+    /// evaluations to close in on it).
+    #[allow(clippy::too_many_arguments)]
+    fn refine_flange(
+        &self,
+        w: &WheelSide,
+        s: f64,
+        sp: f64,
+        cp: f64,
+        yaw: f64,
+        h: f64,
+        (a, b): (f64, f64),
+        centre: f64,
+    ) -> f64 {
+        let lateral = |y_w: f64| self.flange_clearance(w, s, sp, cp, yaw, h, y_w);
+        if yaw != 0.0 {
+            return bracketed_min(lateral, a, b);
         }
-        let mut last_side = 0;
-        let mut c = 0.5 * (lo + hi);
-        for _ in 0..60 {
-            c = (lo * f_hi - hi * f_lo) / (f_hi - f_lo);
-            let fc = slope(c);
-            if fc.is_nan() {
-                return search();
+        // d(clearance)/dy_w = dY_gauge/dZ·dZ/dy_w − sign·dY/dy_w.
+        let slope = |y_w: f64| {
+            let p = self.place(w, s, sp, cp, yaw, y_w);
+            match self.track_rail.gauge_point_at(p.z + h) {
+                Some((_, dz)) if dz > 1e-9 => p.dz_dw / dz - w.sign * p.dy_dw,
+                _ => f64::NAN,
             }
-            // Slope 1e-11 at a gap curvature ≥ 1e-3 /mm: position within 1e-8 mm.
-            if fc.abs() < 1e-11 || hi - lo < 1e-9 {
-                break;
-            }
-            if fc < 0.0 {
-                lo = c;
-                f_lo = fc;
-                if last_side == -1 {
-                    f_hi *= 0.5;
-                }
-                last_side = -1;
-            } else {
-                hi = c;
-                f_hi = fc;
-                if last_side == 1 {
-                    f_lo *= 0.5;
-                }
-                last_side = 1;
-            }
-        }
-        c
+        };
+        refine_min(lateral, slope, (a, b), centre)
     }
 
     /// Solves the wheelset position at shift s (starting from roll `phi_guess`).
@@ -1019,10 +1049,7 @@ impl<'a> Solver<'a> {
                 contact: WheelContact::default(),
             };
         };
-        let lateral = |y_w: f64| -> f64 {
-            let pl = self.place(w, s, sp, cp, yaw, y_w);
-            self.gauge_clearance(w, pl.y, pl.z, h)
-        };
+        let lateral = |y_w: f64| self.flange_clearance(w, s, sp, cp, yaw, h, y_w);
         let p = w.profile;
         let (dy, y0) = (p.dy_mm(), p.y0_mm());
         let k_lo = ((flange_lo - y0) / dy).ceil() as usize;
@@ -1042,7 +1069,8 @@ impl<'a> Solver<'a> {
             };
         }
         let yk = y0 + best.1 as f64 * dy;
-        let y = bracketed_min(lateral, (yk - dy).max(flange_lo), (yk + dy).min(w.tread_lo));
+        let bracket = ((yk - dy).max(flange_lo), (yk + dy).min(w.tread_lo));
+        let y = self.refine_flange(w, s, sp, cp, yaw, h, bracket, yk);
         let gap = lateral(y);
         let pl = self.place(w, s, sp, cp, yaw, y);
         let yg = self
@@ -1100,6 +1128,79 @@ fn split_point(p: &Profile, angle_rad: f64) -> (f64, Option<f64>) {
         }
     }
     (p.y0_mm(), None)
+}
+
+/// Minimiser of `value` in [a, b], a bracket around `centre` from a grid scan or an
+/// earlier minimiser, given its exact `slope`: the root of the slope by Illinois regula
+/// falsi where the slope brackets one (the common case, a few evaluations); the end the
+/// value falls towards where it falls (or rises) all the way across, if no higher there
+/// than at `centre` (a minimum on the edge of a wheel's part, which Brent would close
+/// in on in ~34 evaluations); else Brent's bracketed search (kinks, no rail under a
+/// point).
+fn refine_min(
+    value: impl Fn(f64) -> f64,
+    slope: impl Fn(f64) -> f64,
+    (a, b): (f64, f64),
+    centre: f64,
+) -> f64 {
+    let (f_a, f_b) = (slope(a), slope(b));
+    if f_a < 0.0 && f_b > 0.0 {
+        if let Some(x) = illinois_root(slope, a, b, f_a, f_b) {
+            return x;
+        }
+    } else {
+        let end = if f_a < 0.0 && f_b <= 0.0 {
+            Some(b)
+        } else if f_a >= 0.0 && f_b > 0.0 {
+            Some(a)
+        } else {
+            None
+        };
+        if let Some(end) = end.filter(|&e| value(e) <= value(centre)) {
+            return end;
+        }
+    }
+    bracketed_min(value, a, b)
+}
+
+/// Root of `slope` in [lo, hi] given slope(lo) < 0 < slope(hi): Illinois regula
+/// falsi, to a slope of 1e-11 or a bracket of 1e-9 mm (at a gap curvature ≥ 1e-3 /mm:
+/// position within 1e-8 mm). None when the slope turns NaN (no rail under a point).
+fn illinois_root(
+    slope: impl Fn(f64) -> f64,
+    mut lo: f64,
+    mut hi: f64,
+    mut f_lo: f64,
+    mut f_hi: f64,
+) -> Option<f64> {
+    let mut last_side = 0;
+    let mut c = 0.5 * (lo + hi);
+    for _ in 0..60 {
+        c = (lo * f_hi - hi * f_lo) / (f_hi - f_lo);
+        let fc = slope(c);
+        if fc.is_nan() {
+            return None;
+        }
+        if fc.abs() < 1e-11 || hi - lo < 1e-9 {
+            break;
+        }
+        if fc < 0.0 {
+            lo = c;
+            f_lo = fc;
+            if last_side == -1 {
+                f_hi *= 0.5;
+            }
+            last_side = -1;
+        } else {
+            hi = c;
+            f_hi = fc;
+            if last_side == 1 {
+                f_lo *= 0.5;
+            }
+            last_side = 1;
+        }
+    }
+    Some(c)
 }
 
 /// Minimiser of `f` on [a, b] to within 5e-7 mm: Brent's method (parabolic steps
@@ -1246,7 +1347,10 @@ fn attach_hertz_kalker(
 
 /// Distance from `y0` in direction `dir` at which the surfaces part by more than
 /// `depth`, mm; `None` when they stay closer out to `limit` (Hertz's own half-width:
-/// no cut). The profile's ends bound the band.
+/// no cut). The profile's ends bound the band. Scanned in 0.5 mm steps (the 1 mm wheel
+/// grid's half), the crossing bisected to 1/128 mm: the same points as 0.25 mm steps
+/// bisected once less, which gave the same bits in 394 cut contacts of three hollowed
+/// profiles' tables, at 7 % more of a table build.
 fn conformal_reach(
     rise: &impl Fn(f64) -> f64,
     y0: f64,
@@ -1256,7 +1360,7 @@ fn conformal_reach(
     lo: f64,
     hi: f64,
 ) -> Option<f64> {
-    const STEP_MM: f64 = 0.25;
+    const STEP_MM: f64 = 0.5;
     let mut inside = 0.0;
     let mut d = STEP_MM;
     while d <= limit {
@@ -1265,9 +1369,9 @@ fn conformal_reach(
             return Some(d.min((if dir < 0.0 { y0 - lo } else { hi - y0 }).max(0.0)));
         }
         if rise(y) > depth {
-            // Bisect the crossing to a hundredth of the step.
+            // Bisect the crossing to 1/64 of the step.
             let mut out = d;
-            for _ in 0..5 {
+            for _ in 0..6 {
                 let m = 0.5 * (inside + out);
                 if rise(y0 + dir * m) > depth {
                     out = m;
@@ -1418,6 +1522,131 @@ mod tests {
                 assert!(count.get() <= 15, "case {k}: {} evaluations", count.get());
             }
         }
+    }
+
+    #[test]
+    fn the_slope_guided_search_finds_inner_and_end_minima_in_few_evaluations() {
+        use std::cell::Cell;
+        let count = Cell::new(0usize);
+        // (value, slope, bracket, centre, true minimiser, most evaluations)
+        type Case<'a> = (
+            &'a dyn Fn(f64) -> f64,
+            &'a dyn Fn(f64) -> f64,
+            (f64, f64),
+            f64,
+            f64,
+            usize,
+        );
+        let cases: [Case; 4] = [
+            // Inner minimum: the slope's root.
+            (
+                &|x| (3.0 * x).exp() - 3.0 * x,
+                &|x| 3.0 * (3.0 * x).exp() - 3.0,
+                (-1.0, 2.0),
+                0.0,
+                0.0,
+                20,
+            ),
+            // Falling all the way: the flange of a wheel clear of its rail, least at the
+            // end of the flange part.
+            (&|x| -x, &|_| -1.0, (-33.3, -32.3), -33.0, -32.3, 4),
+            // Rising all the way: the other end.
+            (&|x| x * x, &|x| 2.0 * x, (0.5, 1.5), 1.0, 0.5, 4),
+            // A kink between the ends' slopes of one sign (the far end is worse than the
+            // centre): Brent's search.
+            (
+                &|x| (x - 0.7).abs() - 0.5 * x,
+                &|x| (x - 0.7).signum() - 0.5,
+                (0.0, 1.0),
+                0.7,
+                0.7,
+                80,
+            ),
+        ];
+        for (k, (value, slope, bracket, centre, want, most)) in cases.into_iter().enumerate() {
+            count.set(0);
+            let counted = |f: &dyn Fn(f64) -> f64, x: f64| {
+                count.set(count.get() + 1);
+                f(x)
+            };
+            let x = refine_min(
+                |x| counted(value, x),
+                |x| counted(slope, x),
+                bracket,
+                centre,
+            );
+            assert!((x - want).abs() < 6e-7, "case {k}: {x} vs {want}");
+            assert!(count.get() <= most, "case {k}: {} evaluations", count.get());
+        }
+    }
+
+    #[test]
+    fn flange_gaps_and_contacts_are_the_least_clearance_of_a_dense_scan() {
+        // The table's flange entry against the least horizontal clearance over the
+        // flange part sampled every micrometre, for a new flange (clear of the rail the
+        // least clearance lies at the flange root, the end of the flange part) and one
+        // hollowed 3 mm deep on its flank (least inside the flank at every shift).
+        let w = Profile::s1002();
+        let z: Vec<f64> = w
+            .y_mm()
+            .iter()
+            .zip(w.z_mm())
+            .map(|(y, z)| z - 3.0 * (-((y + 38.0) / 6.0).powi(2)).exp())
+            .collect();
+        let worn = w.with_heights(z).unwrap();
+        let rail = Profile::uic60();
+        let settings = TableSettings::default();
+        // Least clearances at the flange root and inside the flank.
+        let (mut at_root, mut inside) = (0, 0);
+        for wheel in [&w, &worn] {
+            let solver = Solver::new(
+                wheel,
+                wheel,
+                &rail,
+                &TrackGeometry::default(),
+                &Material::default(),
+                &settings,
+            )
+            .unwrap();
+            let side = &solver.right;
+            let flange_lo = side.flange_lo.unwrap();
+            for shift in [-10.0, -4.0, 0.0, 3.0, 5.5, 7.0, 9.0, 12.0] {
+                let st = solver.solve(shift, 0.0).unwrap();
+                let (sp, cp) = st.roll_rad.sin_cos();
+                let h = st.rise_mm;
+                let n = ((side.tread_lo - flange_lo) / 1e-3) as usize;
+                let (least, at) = (0..=n)
+                    .map(|i| flange_lo + i as f64 * 1e-3)
+                    .chain([side.tread_lo])
+                    .map(|y| (solver.flange_clearance(side, shift, sp, cp, 0.0, h, y), y))
+                    .fold((f64::INFINITY, 0.0), |a, b| if b.0 < a.0 { b } else { a });
+                let got = st.right_flange;
+                // The scan's micrometre spacing misses a minimum of curvature ≤ 1/mm by
+                // ≤ 1.3e-7 mm, so the table's gap may be smaller by that; it may be larger
+                // only by the gauge point's precision (one Newton step: ~1e-8 mm where
+                // the gauge side flattens towards the rail's top).
+                assert!(
+                    got.gap_mm <= least + 1e-7 && got.gap_mm > least - 1e-6,
+                    "shift {shift}: gap {} against the scan's {least}",
+                    got.gap_mm
+                );
+                assert!(
+                    (got.contact.wheel_y_mm - at).abs() < 0.02,
+                    "shift {shift}: contact at {} against {at}",
+                    got.contact.wheel_y_mm
+                );
+                if got.contact.wheel_y_mm == side.tread_lo {
+                    at_root += 1;
+                } else {
+                    inside += 1;
+                }
+            }
+        }
+        // New S1002 clear of the rail up to ≈ 6 mm; the hollowed flank everywhere inside.
+        assert!(
+            at_root >= 4 && inside >= 8,
+            "root {at_root}, inside {inside}"
+        );
     }
 
     #[test]

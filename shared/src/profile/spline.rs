@@ -10,6 +10,11 @@
 pub struct GridSpline {
     x0: f64,
     h: f64,
+    /// 1/h, h²/6 and h/6: an evaluation multiplies instead of dividing (the table
+    /// builds' searches evaluate splines millions of times per realization).
+    inv_h: f64,
+    h2_6: f64,
+    h_6: f64,
     y: Vec<f64>,
     /// Second derivatives at the nodes.
     m: Vec<f64>,
@@ -19,7 +24,15 @@ impl GridSpline {
     /// Spline through `y[i]` at `x0 + i·h`; needs at least two nodes and `h > 0`.
     pub fn new(x0: f64, h: f64, y: Vec<f64>) -> Self {
         let m = natural_second_derivatives_uniform(h, &y);
-        Self { x0, h, y, m }
+        Self {
+            x0,
+            h,
+            inv_h: 1.0 / h,
+            h2_6: h * h / 6.0,
+            h_6: h / 6.0,
+            y,
+            m,
+        }
     }
 
     pub fn x0(&self) -> f64 {
@@ -42,7 +55,7 @@ impl GridSpline {
     /// interval's cubic is extrapolated.
     #[inline]
     fn locate(&self, x: f64) -> (usize, f64) {
-        let u = (x - self.x0) / self.h;
+        let u = (x - self.x0) * self.inv_h;
         let last = self.y.len() - 2;
         let k = if u > 0.0 { (u as usize).min(last) } else { 0 };
         (k, u - k as f64)
@@ -54,12 +67,12 @@ impl GridSpline {
     #[inline(always)]
     pub fn eval3(&self, x: f64) -> (f64, f64, f64) {
         let (k, t) = self.locate(x);
-        let h = self.h;
         let (y0, y1) = (self.y[k], self.y[k + 1]);
         let (m0, m1) = (self.m[k], self.m[k + 1]);
         let s = 1.0 - t;
-        let v = s * y0 + t * y1 + h * h / 6.0 * ((s * s * s - s) * m0 + (t * t * t - t) * m1);
-        let d = (y1 - y0) / h + h / 6.0 * ((1.0 - 3.0 * s * s) * m0 + (3.0 * t * t - 1.0) * m1);
+        let v = s * y0 + t * y1 + self.h2_6 * ((s * s * s - s) * m0 + (t * t * t - t) * m1);
+        let d = (y1 - y0) * self.inv_h
+            + self.h_6 * ((1.0 - 3.0 * s * s) * m0 + (3.0 * t * t - 1.0) * m1);
         let dd = s * m0 + t * m1;
         (v, d, dd)
     }

@@ -92,8 +92,11 @@ fn rejected(key: String, e: &dyn std::fmt::Display) -> Invalid {
 /// (was 0.02 mm); 4 the early stop against the step's mean wear rate
 /// (`sweep.early_stop_at_mean_rate`, 2026-12-21); 5 the steady curving solve that
 /// settles the body statically (every run starts from a state a few µm away); 6 the
-/// load updates sampling 50 m each on consecutive track (`sweep.continued_sample_m`).
-pub const MODEL_REVISION: u32 = 6;
+/// load updates sampling 50 m each on consecutive track (`sweep.continued_sample_m`);
+/// 7 the contact tables' faster searches (the flange clearance's minimum by its slope,
+/// one Newton step on the gauge side, splines evaluated with 1/h: tables equal to
+/// ~1e-8 mm, realizations that diverge from there).
+pub const MODEL_REVISION: u32 = 7;
 
 fn is_default_smoothing(s: &SmoothingSettings) -> bool {
     *s == SmoothingSettings::default()
