@@ -156,8 +156,9 @@ impl Irregularity {
     /// function of (seed, length, settings), and the mileage loop runs the same section
     /// kinds with the same seeds at every wear step, so generating each once saves the
     /// 200-component sums (≈ 2 ms per 550 m) on every later run. Holds the last
-    /// [`IRREGULARITY_CACHE_ENTRIES`] realizations (≈ 90 kB each at the defaults: values
-    /// and slopes of both rails).
+    /// [`IRREGULARITY_CACHE_ENTRIES`] realizations (48 B per 0.2 m sample at the
+    /// defaults: values and slopes of both rails, and the two processes' samples that a
+    /// later piece extends; 1.2 MB for a whole 5 000 m kind track).
     pub fn cached(
         seed: u64,
         length_m: f64,
