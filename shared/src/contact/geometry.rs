@@ -1459,6 +1459,19 @@ mod tests {
     }
 
     /// Two wheels of profile `w` on UIC60 rails, standard track.
+    /// S1002 with its flank cut back by a smooth (Gaussian) band `depth_mm` deep at y =
+    /// `at_mm`, of width `width_mm`.
+    fn s1002_with_flank_cut(depth_mm: f64, at_mm: f64, width_mm: f64) -> Profile {
+        let w = Profile::s1002();
+        let z: Vec<f64> = w
+            .y_mm()
+            .iter()
+            .zip(w.z_mm())
+            .map(|(y, z)| z - depth_mm * (-((y - at_mm) / width_mm).powi(2)).exp())
+            .collect();
+        w.with_heights(z).unwrap()
+    }
+
     fn on_uic60(w: &Profile, settings: &TableSettings) -> (WheelsetContactTable, GeometryReport) {
         build_table_with_report(
             w,
@@ -1587,13 +1600,7 @@ mod tests {
         // least clearance lies at the flange root, the end of the flange part) and one
         // hollowed 3 mm deep on its flank (least inside the flank at every shift).
         let w = Profile::s1002();
-        let z: Vec<f64> = w
-            .y_mm()
-            .iter()
-            .zip(w.z_mm())
-            .map(|(y, z)| z - 3.0 * (-((y + 38.0) / 6.0).powi(2)).exp())
-            .collect();
-        let worn = w.with_heights(z).unwrap();
+        let worn = s1002_with_flank_cut(3.0, -38.0, 6.0);
         let rail = Profile::uic60();
         let settings = TableSettings::default();
         // Least clearances at the flange root and inside the flank.
@@ -1758,14 +1765,7 @@ mod tests {
         // Both flanks cut back by a smooth band up to 12 mm deep at y = −40 mm (the
         // radius decrement of a flank near the end of its life, README Fig. 8), which
         // thins the flange by a few mm: its contact moves out past 12 mm.
-        let w = Profile::s1002();
-        let z: Vec<f64> = w
-            .y_mm()
-            .iter()
-            .zip(w.z_mm())
-            .map(|(y, z)| z - 12.0 * (-((y + 40.0) / 5.0).powi(2)).exp())
-            .collect();
-        let thin = w.with_heights(z).unwrap();
+        let thin = s1002_with_flank_cut(12.0, -40.0, 5.0);
         let build = |settings: &TableSettings| on_uic60(&thin, settings).0;
         let kept = build(&TableSettings {
             flange_engagement_mm: 0.0,
