@@ -49,7 +49,7 @@ pub struct WearModelSettings {
     /// its previous run (no steady solve, no transient), so the updates of a
     /// realization sample one long irregularity realization piece after piece and the
     /// wear they sum averages over all of it (km of track per kind: seed 1 of the paper
-    /// study makes 852 updates of 50 m over its kinds and directions), while each
+    /// study makes ≈ 870 updates of 50 m over its kinds and directions), while each
     /// update's own sampling error is independent of the next one's and averages out
     /// over the steps. 0: every update runs afresh from the steady curving
     /// state on the kind's first stretch until its rate settles (the early stop of
