@@ -1071,12 +1071,12 @@ impl<'a> Solver<'a> {
         let yk = y0 + best.1 as f64 * dy;
         let bracket = ((yk - dy).max(flange_lo), (yk + dy).min(w.tread_lo));
         let y = self.refine_flange(w, s, sp, cp, yaw, h, bracket, yk);
-        let gap = lateral(y);
+        // The clearance at y and its gauge point from one placement and one lookup
+        // (`flange_clearance` would repeat both).
         let pl = self.place(w, s, sp, cp, yaw, y);
-        let yg = self
-            .track_rail
-            .gauge_y_at(pl.z + h)
-            .unwrap_or(w.sign * pl.y);
+        let gauge = self.track_rail.gauge_y_at(pl.z + h);
+        let gap = gauge.map_or(f64::INFINITY, |yg| yg - w.sign * pl.y);
+        let yg = gauge.unwrap_or(w.sign * pl.y);
         let rail_y = self.track_rail.own_y_at(yg);
         let (_, dzr) = self.track_rail.eval(yg);
         let mut contact = WheelContact {
