@@ -48,9 +48,9 @@ pub struct LineArgs {
     #[arg(long)]
     pub early_stop_own_rate: bool,
     /// Distance each load update of a section kind samples, m, going on from the kind's
-    /// previous run on the next piece of its track (default 50, or the scenario's
+    /// previous run on the next piece of its track (default 25, or the scenario's
     /// `sweep.continued_sample_m`); 0: every update afresh from the steady curving state
-    /// on the kind's first stretch until its wear rate settles (≈ 5× the simulated
+    /// on the kind's first stretch until its wear rate settles (≈ 10× the simulated
     /// distance, as builds before 2026-12-21).
     #[arg(long)]
     pub continued_sample_m: Option<f64>,

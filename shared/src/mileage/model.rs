@@ -45,18 +45,21 @@ pub struct WearModelSettings {
     /// sense.
     pub torque_nm: f64,
     /// Distance each load update of a section kind samples on consecutive track, m;
-    /// default 50 m. The kind's run continues from the end state and track position of
+    /// default 25 m. The kind's run continues from the end state and track position of
     /// its previous run (no steady solve, no transient), so the updates of a
     /// realization sample one long irregularity realization piece after piece and the
-    /// wear they sum averages over all of it (km of track per kind: seed 1 of the paper
-    /// study makes ≈ 870 updates of 50 m over its kinds and directions), while each
-    /// update's own sampling error is independent of the next one's and averages out
-    /// over the steps. 0: every update runs afresh from the steady curving
-    /// state on the kind's first stretch until its rate settles (the early stop of
-    /// `section`, ≥ 150 m; model revision 5 and before), the same 150–500 m in every
-    /// step. Measured against that (2026-12-21): paper realizations, seeds 1–16, μ
-    /// −0.90 ± 1.22 % (mean ± standard error) at a fifth of the simulated distance;
-    /// the built-in line, seeds 0–7, +0.58 ± 1.07 %.
+    /// wear they sum averages over all of it (seed 1 of the paper study makes ≈ 930
+    /// updates over its kinds and directions), while each update's own sampling error
+    /// is independent of the next one's and averages out over the steps. 0: every
+    /// update runs afresh from the steady curving state on the kind's first stretch
+    /// until its rate settles (the early stop of `section`, ≥ 150 m; model revision 5
+    /// and before), the same 150–500 m in every step. Measured against that
+    /// (2026-12-21, model revision 7, mean ± standard error of μ): 25 m, paper
+    /// realizations seeds 1–32, +0.80 ± 0.86 % at a tenth of the simulated distance,
+    /// the built-in line seeds 0–7 −0.02 ± 1.03 %; 50 m (revision 6–7) +1.24 ± 0.64 %
+    /// and −0.91 ± 0.72 % at a fifth; 12.5 m +2.34 ± 1.91 % (seeds 1–16) and
+    /// +0.01 ± 0.78 %, its single runs scattering more for little more speed once the
+    /// contact tables dominate.
     pub continued_sample_m: f64,
     /// Length of each kind's irregularity stretch for continued runs, m; default 5000 m.
     /// A run that would pass its end starts afresh at its beginning (steady state,
@@ -106,7 +109,7 @@ impl Default for WearModelSettings {
             wear_law: WearLawConfig::default(),
             section: SectionRunSettings::default(),
             torque_nm: -200.0,
-            continued_sample_m: 50.0,
+            continued_sample_m: 25.0,
             continued_track_m: 5000.0,
         }
     }

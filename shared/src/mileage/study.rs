@@ -720,14 +720,14 @@ mod tests {
     #[test]
     fn sampling_each_update_on_consecutive_track_on_the_built_in_line_moves_the_mileage_by_less_than_2_percent()
      {
-        // Load updates of 50 m each, every kind going on from its previous run on the next
+        // Load updates of 25 m each, every kind going on from its previous run on the next
         // piece of its track (`continued_sample_m`), against fresh runs from the steady
         // curving state on the kind's first stretch with the early stop (≥ 150 m), the
-        // built-in regional line at ΔS = 1500 km, seeds 0–5. Measured 2026-12-21:
-        // −5.5 / +3.6 / +1.7 / +2.6 / +1.5 / −2.5 % (seeds 6–7: +2.2 / +1.0; mean of the
-        // eight +0.58 ± 1.07 %), 81–88 km sampled instead of 373–416 km. ~2 min on 2
-        // cores.
-        assert_eq!(Study::default().model.continued_sample_m, 50.0);
+        // built-in regional line at ΔS = 1500 km, seeds 0–5. Measured 2026-12-21 (model
+        // revision 7 with 25 m): −5.2 / +0.8 / +0.4 / +2.2 / +4.6 / −0.9 % (seeds 6–7:
+        // −2.0 / −0.1; mean of the eight −0.02 ± 1.03 %), 41–45 km sampled instead of
+        // 373–416 km. ~2 min on 2 cores.
+        assert_eq!(Study::default().model.continued_sample_m, 25.0);
         let line = regional_line();
         let cases: Vec<(&[Section], f64, u64)> =
             (0..6).map(|seed| (line.as_slice(), 1500.0, seed)).collect();

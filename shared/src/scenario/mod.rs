@@ -95,8 +95,9 @@ fn rejected(key: String, e: &dyn std::fmt::Display) -> Invalid {
 /// load updates sampling 50 m each on consecutive track (`sweep.continued_sample_m`);
 /// 7 the contact tables' faster searches (the flange clearance's minimum by its slope,
 /// one Newton step on the gauge side, splines evaluated with 1/h: tables equal to
-/// ~1e-8 mm, realizations that diverge from there).
-pub const MODEL_REVISION: u32 = 7;
+/// ~1e-8 mm, realizations that diverge from there); 8 the load updates sampling 25 m
+/// each.
+pub const MODEL_REVISION: u32 = 8;
 
 fn is_default_smoothing(s: &SmoothingSettings) -> bool {
     *s == SmoothingSettings::default()

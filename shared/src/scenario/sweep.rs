@@ -81,7 +81,7 @@ pub struct SweepSpec {
     #[serde(default = "default_true", skip_serializing_if = "is_true")]
     pub early_stop_at_mean_rate: bool,
     /// Distance each load update of a section kind samples, m, continuing the kind's
-    /// previous run on the next piece of its track (default 50 m, see
+    /// previous run on the next piece of its track (default 25 m, see
     /// `WearModelSettings::continued_sample_m`); 0: every update runs afresh from the
     /// steady curving state with the early stop, as builds before 2026-12-21 (model
     /// revision 5) did.

@@ -771,7 +771,7 @@ fn the_continued_sample_is_read_its_default_implied_and_a_negative_one_rejected(
     let line = "# continued_sample_m = 0.0 ";
     let paper = Scenario::paper();
     let default = crate::mileage::WearModelSettings::default().continued_sample_m;
-    assert_eq!(default, 50.0);
+    assert_eq!(default, 25.0);
     assert_eq!(paper.sweep.continued_sample_m, default);
     let fresh =
         Scenario::from_toml_str(&edited(line, "continued_sample_m = 0.0 "), "p.toml").unwrap();
@@ -785,10 +785,10 @@ fn the_continued_sample_is_read_its_default_implied_and_a_negative_one_rejected(
     assert_eq!(study.model.continued_sample_m, 80.0);
     // Writing the default is the same scenario; `scenario show --full` prints it.
     let same =
-        Scenario::from_toml_str(&edited(line, "continued_sample_m = 50.0 "), "p.toml").unwrap();
+        Scenario::from_toml_str(&edited(line, "continued_sample_m = 25.0 "), "p.toml").unwrap();
     assert_eq!(same.hash_hex().unwrap(), paper.hash_hex().unwrap());
     let full = paper.to_full_toml_string().unwrap();
-    assert!(full.contains("\ncontinued_sample_m = 50.0\n"), "{full}");
+    assert!(full.contains("\ncontinued_sample_m = 25.0\n"), "{full}");
     assert_eq!(
         Scenario::from_toml_str(&full, "full.toml")
             .unwrap()
