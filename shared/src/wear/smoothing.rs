@@ -373,38 +373,65 @@ fn push_arc_chain(
         dy,
     } = *g;
     let n = d.len();
+    // An element's excess depends only on its own and its neighbours' depths and its
+    // limit: one found compatible stays so until a push moves one of those, so a sweep
+    // evaluates only the elements a push has touched since (the same sweeps, the same
+    // pushes in the same order, at a fraction of the evaluations once the violations
+    // are local).
+    let mut pending: Vec<bool> = lim.iter().map(Option::is_some).collect();
+    let (mut lo, mut hi) = (1, n - 1);
     for _ in 0..sweeps {
         let mut worst: f64 = 0.0;
-        for i in 1..n - 1 {
-            let Some(l) = lim[i] else { continue };
-            let zl = z_before[i - 1] - d[i - 1];
-            let zr = z_before[i + 1] - d[i + 1];
-            let zi = z_before[i] - d[i];
+        let (mut next_lo, mut next_hi) = (n, 0);
+        let mut i = lo;
+        while i < hi.min(n - 1) {
+            let at = i;
+            i += 1;
+            if !pending[at] {
+                continue;
+            }
+            let Some(l) = lim[at] else { continue };
+            let zl = z_before[at - 1] - d[at - 1];
+            let zr = z_before[at + 1] - d[at + 1];
+            let zi = z_before[at] - d[at];
             let slope = (zr - zl) / (2.0 * dy);
             let stretch = arc_stretch(slope);
             let second = (zl - 2.0 * zi + zr) / (dy * dy);
             let excess = second - l * stretch;
             if excess <= 0.0 {
+                pending[at] = false;
                 continue;
             }
             worst = worst.max(excess / stretch);
             // Lifting z_i by δ and lowering both neighbours by δ/2 lowers the second
             // difference by 3δ/dy² (over-relaxed: the neighbours' own pushes undo part).
-            let delta = (OVER_RELAXATION * excess * dy * dy / 3.0).min(d[i]);
+            let delta = (OVER_RELAXATION * excess * dy * dy / 3.0).min(d[at]);
+            // Still too concave: evaluated again next sweep, pushed or not.
+            next_lo = next_lo.min(at.saturating_sub(2).max(1));
+            next_hi = next_hi.max((at + 3).min(n - 1));
             if delta <= 0.0 {
                 continue;
             }
-            d[i] -= delta;
-            d[i - 1] += 0.5 * delta * radius[i] / radius[i - 1];
-            d[i + 1] += 0.5 * delta * radius[i] / radius[i + 1];
+            d[at] -= delta;
+            d[at - 1] += 0.5 * delta * radius[at] / radius[at - 1];
+            d[at + 1] += 0.5 * delta * radius[at] / radius[at + 1];
             // Elements the band spreads onto are now touched by the same rail head.
-            for k in [i - 1, i + 1] {
+            for k in [at - 1, at + 1] {
                 if lim[k].is_none() && k > 0 && k + 1 < n {
                     lim[k] = Some(l.max(design[k]));
                 }
             }
+            // Every element whose stencil holds a moved depth; those after `at` are
+            // still ahead in this sweep, as they were in a full one.
+            pending[at.saturating_sub(2)..=(at + 2).min(n - 1)].fill(true);
+            hi = hi.max((at + 3).min(n - 1));
         }
         if worst <= tol {
+            break;
+        }
+        lo = next_lo;
+        hi = next_hi;
+        if lo >= hi {
             break;
         }
     }
@@ -592,6 +619,88 @@ mod tests {
             "{rep:?} vs the kink's {kink}"
         );
         assert!(rep.compatible, "{rep:?}");
+    }
+
+    /// The push as first written: every element with a limit evaluated in every sweep.
+    fn push_every_element(g: &PushGround<'_>, d: &mut [f64], lim: &mut [Option<f64>], tol: f64) {
+        let n = d.len();
+        for _ in 0..500 {
+            let mut worst: f64 = 0.0;
+            for i in 1..n - 1 {
+                let Some(l) = lim[i] else { continue };
+                let zl = g.z_before[i - 1] - d[i - 1];
+                let zr = g.z_before[i + 1] - d[i + 1];
+                let zi = g.z_before[i] - d[i];
+                let stretch = arc_stretch((zr - zl) / (2.0 * g.dy));
+                let excess = (zl - 2.0 * zi + zr) / (g.dy * g.dy) - l * stretch;
+                if excess <= 0.0 {
+                    continue;
+                }
+                worst = worst.max(excess / stretch);
+                let delta = (OVER_RELAXATION * excess * g.dy * g.dy / 3.0).min(d[i]);
+                if delta <= 0.0 {
+                    continue;
+                }
+                d[i] -= delta;
+                d[i - 1] += 0.5 * delta * g.radius[i] / g.radius[i - 1];
+                d[i + 1] += 0.5 * delta * g.radius[i] / g.radius[i + 1];
+                for k in [i - 1, i + 1] {
+                    if lim[k].is_none() && k > 0 && k + 1 < n {
+                        lim[k] = Some(l.max(g.design[k]));
+                    }
+                }
+            }
+            if worst <= tol {
+                break;
+            }
+        }
+    }
+
+    #[test]
+    fn the_push_evaluating_only_touched_elements_gives_the_full_sweeps_bits() {
+        // 300 pseudo-random wear patterns (a few bands of random place, width and depth,
+        // on random scattered elements, some at the grid's ends, some elements worn to
+        // nothing beside deep ones: those stay too concave without being pushed).
+        let z = tread(121);
+        let radius: Vec<f64> = z.iter().map(|x| 460.0 + x).collect();
+        let design = valley_curvatures_per_mm(&z, 1.0);
+        let kappa = vec![1.0 / 300.0; 121];
+        let g = PushGround {
+            z_before: &z,
+            radius: &radius,
+            design: &design,
+            dy: 1.0,
+        };
+        let mut state: u64 = 0x9E37_79B9_7F4A_7C15;
+        let mut next = move || {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut pushes_differ = 0;
+        for _ in 0..300 {
+            let mut depth = vec![0.0; 121];
+            for _ in 0..1 + (next() * 4.0) as usize {
+                let at = (next() * 121.0) as usize;
+                let width = 1 + (next() * 6.0) as usize;
+                for x in &mut depth[at..(at + width).min(121)] {
+                    *x = if next() < 0.2 { 0.0 } else { next() * 0.8 };
+                }
+            }
+            let lim = limits(&design, &depth, &kappa);
+            let (mut d_full, mut lim_full) = (depth.clone(), lim.clone());
+            let (mut d, mut lim) = (depth.clone(), lim);
+            push_every_element(&g, &mut d_full, &mut lim_full, 1e-4);
+            push_arc_chain(&g, &mut d, &mut lim, 1e-4, 500);
+            assert_eq!(d, d_full, "wear {depth:?}");
+            assert_eq!(lim, lim_full, "wear {depth:?}");
+            pushes_differ += usize::from(d != depth);
+        }
+        assert!(
+            pushes_differ > 250,
+            "only {pushes_differ} of 300 needed pushing"
+        );
     }
 
     #[test]
