@@ -151,13 +151,28 @@ impl Default for TableSettings {
     }
 }
 
+/// Default shift step of the wear loop's contact tables, mm (`[contact] table_step_mm`;
+/// the same as [`TableSettings`]' default). Converged: halving it moves a section's wear
+/// mass by ≤ 1.5 % (test `halving_the_table_step_moves_the_section_wear_by_less_than_
+/// 1_5_percent`). 0.2 mm halves the tables' time (13 % of a line realization, ≈ 30 % of
+/// a paper one, 2026-12-21), but the dynamics reads a table between samples, so a
+/// contact jump (new S1002 on UIC60: tread to flange root) is smeared over twice the
+/// shift: +2.6 % of a section's wear on the benchmark curve with new wheels against
+/// 0.1 mm (worn flanks ≤ 0.3 %), while μ stayed within the realizations' scatter
+/// (−0.20 ± 0.84 %, paper realizations seeds 1–32; +0.93 ± 1.02 %, the built-in line
+/// seeds 0–7).
+pub const WEAR_TABLE_STEP_MM: f64 = 0.1;
+
 /// The scenario's `[contact]` table: the conformal cut of the contact tables (see
-/// [`TableSettings::conformal_penetration_share`] and `reference_load_n`).
+/// [`TableSettings::conformal_penetration_share`] and `reference_load_n`) and the
+/// wear loop's table step ([`WEAR_TABLE_STEP_MM`]).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ContactSettings {
     pub conformal_penetration_share: f64,
     pub reference_load_n: f64,
+    /// Shift step of the contact tables, mm; default [`WEAR_TABLE_STEP_MM`].
+    pub table_step_mm: f64,
 }
 
 impl Default for ContactSettings {
@@ -166,6 +181,7 @@ impl Default for ContactSettings {
         Self {
             conformal_penetration_share: t.conformal_penetration_share,
             reference_load_n: t.reference_load_n,
+            table_step_mm: WEAR_TABLE_STEP_MM,
         }
     }
 }
@@ -176,11 +192,13 @@ impl ContactSettings {
         TableSettings {
             conformal_penetration_share: self.conformal_penetration_share,
             reference_load_n: self.reference_load_n,
+            step_mm: self.table_step_mm,
             ..t.clone()
         }
     }
 
-    /// ε in [0, 1) and a positive finite load; the error names the field.
+    /// ε in [0, 1), a positive finite load and a table step in (0, 1] mm; the error
+    /// names the field.
     pub fn check(&self) -> Result<(), GeometryError> {
         let share = self.conformal_penetration_share;
         if !(share.is_finite() && (0.0..1.0).contains(&share)) {
@@ -195,6 +213,15 @@ impl ContactSettings {
                 field: "reference_load_n",
                 value: self.reference_load_n,
                 reason: "must be positive and finite",
+            });
+        }
+        let step = self.table_step_mm;
+        if !(step.is_finite() && step > 0.0 && step <= 1.0) {
+            return Err(GeometryError::BadSetting {
+                field: "table_step_mm",
+                value: step,
+                reason: "must lie in (0, 1] mm (coarser steps smear contact jumps over the \
+                         wear band)",
             });
         }
         Ok(())
@@ -446,9 +473,11 @@ fn check_inputs(
     if !settings.max_shift_mm.is_finite() {
         return bad("max_shift_mm", settings.max_shift_mm, "must be finite");
     }
+    // The conformal cut's two fields (the step was checked above, unbounded).
     ContactSettings {
         conformal_penetration_share: settings.conformal_penetration_share,
         reference_load_n: settings.reference_load_n,
+        ..ContactSettings::default()
     }
     .check()?;
     if !settings.yaw_rad_per_mm.is_finite()
@@ -1443,6 +1472,21 @@ fn report(states: &[WheelsetContactState], settings: &TableSettings) -> Geometry
     }
 }
 
+/// S1002 with its flank cut back by a smooth (Gaussian) band `depth_mm` deep at y =
+/// `at_mm`, of width `width_mm` (a worn flank with two-point contact, for tests).
+#[cfg(test)]
+pub(crate) fn s1002_with_flank_cut(depth_mm: f64, at_mm: f64, width_mm: f64) -> Profile {
+    let w = Profile::s1002();
+    let z: Vec<f64> = w
+        .y_mm()
+        .iter()
+        .zip(w.z_mm())
+        .map(|(y, z)| z - depth_mm * (-((y - at_mm) / width_mm).powi(2)).exp())
+        .collect();
+    w.with_heights(z)
+        .expect("a smooth cut keeps the profile valid")
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -1458,20 +1502,7 @@ mod tests {
         on_uic60(&Profile::s1002(), settings)
     }
 
-    /// Two wheels of profile `w` on UIC60 rails, standard track.
-    /// S1002 with its flank cut back by a smooth (Gaussian) band `depth_mm` deep at y =
-    /// `at_mm`, of width `width_mm`.
-    fn s1002_with_flank_cut(depth_mm: f64, at_mm: f64, width_mm: f64) -> Profile {
-        let w = Profile::s1002();
-        let z: Vec<f64> = w
-            .y_mm()
-            .iter()
-            .zip(w.z_mm())
-            .map(|(y, z)| z - depth_mm * (-((y - at_mm) / width_mm).powi(2)).exp())
-            .collect();
-        w.with_heights(z).unwrap()
-    }
-
+    /// The table of two wheels of profile `w` on UIC60 rails, standard track.
     fn on_uic60(w: &Profile, settings: &TableSettings) -> (WheelsetContactTable, GeometryReport) {
         build_table_with_report(
             w,

@@ -14,7 +14,7 @@ use serde::{Deserialize, Serialize};
 
 use super::MileageError;
 use super::run::{LoadKey, SectionWearModel};
-use crate::contact::geometry::{TableSettings, TrackGeometry, build_table};
+use crate::contact::geometry::{ContactSettings, TableSettings, TrackGeometry, build_table};
 use crate::contact::hertz::Material;
 use crate::contact::table::WheelsetContactTable;
 use crate::profile::Profile;
@@ -35,6 +35,8 @@ use crate::wear::step::{Orientation, WheelWearLoads};
 pub struct WearModelSettings {
     pub track_geometry: TrackGeometry,
     pub material: Material,
+    /// The contact tables' settings: `TableSettings`' defaults with the `[contact]`
+    /// defaults applied (the step `WEAR_TABLE_STEP_MM`, 0.1 mm).
     pub table: TableSettings,
     pub track: TrackDynamics,
     pub wear_law: WearLawConfig,
@@ -104,7 +106,7 @@ impl Default for WearModelSettings {
         Self {
             track_geometry: TrackGeometry::default(),
             material: Material::default(),
-            table: TableSettings::default(),
+            table: ContactSettings::default().applied_to(&TableSettings::default()),
             track: TrackDynamics::default(),
             wear_law: WearLawConfig::default(),
             section: SectionRunSettings::default(),

@@ -694,8 +694,27 @@ fn a_contact_table_is_read_and_checked_and_left_out_of_the_hash_at_its_defaults(
     let study = crate::mileage::study::Study::from_scenario(&hertz).unwrap();
     assert_eq!(study.model.table.conformal_penetration_share, 0.0);
     assert_eq!(study.model.table.reference_load_n, 56_000.0);
-    // The rest of the table settings stay the library's.
+    // The table step is the [contact] default; the rest stay the library's.
     assert_eq!(study.model.table.step_mm, 0.1);
+    assert_eq!(study.model.table.first_shift_mm, -12.0);
+    let coarse = Scenario::from_toml_str(
+        &format!("{PAPER_TOML}\n[contact]\ntable_step_mm = 0.2\n"),
+        "paper.toml",
+    )
+    .unwrap();
+    let coarse_study = crate::mileage::study::Study::from_scenario(&coarse).unwrap();
+    assert_eq!(coarse_study.model.table.step_mm, 0.2);
+    assert_eq!(coarse_study.model.table.conformal_penetration_share, 0.55);
+    assert_ne!(
+        coarse.physics_hash_hex().unwrap(),
+        paper.physics_hash_hex().unwrap()
+    );
+    let written = Scenario::from_toml_str(
+        &format!("{PAPER_TOML}\n[contact]\ntable_step_mm = 0.1\n"),
+        "paper.toml",
+    )
+    .unwrap();
+    assert_eq!(written.hash_hex().unwrap(), paper.hash_hex().unwrap());
     assert_ne!(
         hertz.physics_hash_hex().unwrap(),
         paper.physics_hash_hex().unwrap()
@@ -728,6 +747,8 @@ fn a_contact_table_is_read_and_checked_and_left_out_of_the_hash_at_its_defaults(
             "1",
         ),
         ("reference_load_n = 0.0", "contact.reference_load_n", "0"),
+        ("table_step_mm = 0.0", "contact.table_step_mm", "0"),
+        ("table_step_mm = 2.5", "contact.table_step_mm", "2.5"),
     ];
     assert_table_rejects("contact", &cases, "conformal_share");
 }

@@ -1162,6 +1162,57 @@ mod tests {
     }
 
     #[test]
+    fn halving_the_table_step_moves_the_section_wear_by_less_than_1_5_percent() {
+        // The wear loop's tables (`WEAR_TABLE_STEP_MM`, 0.1 mm) against 0.05 mm ones, on a
+        // new wheelset (its tread contact jumps to the flange root) and on one whose flank
+        // is worn 3 mm deep, on the benchmark curve and a tight flanging one with
+        // irregularity, 400 m each. Measured 2026-12-21 (0.2 / 0.1 / 0.05 / 0.025 mm):
+        // new R 600 m 0.1278 / 0.1245 / 0.1235 / 0.1245 mg/m, R 400 m 0.3534 / 0.3509 /
+        // 0.3548 / 0.3522; worn 0.5699 / 0.5695 / 0.5693 / 0.5693 and 0.8640 / 0.8620 /
+        // 0.8608 / 0.8599: below 0.1 mm what is left is the ≈ 0.5–1 % scatter of any
+        // small change on a flanging curve.
+        use crate::contact::geometry::{
+            TableSettings, TrackGeometry, WEAR_TABLE_STEP_MM, build_table, s1002_with_flank_cut,
+        };
+        assert_eq!(WEAR_TABLE_STEP_MM, TableSettings::default().step_mm);
+        let rail = crate::profile::Profile::uic60();
+        let tables = |w: &crate::profile::Profile| {
+            [WEAR_TABLE_STEP_MM, WEAR_TABLE_STEP_MM / 2.0].map(|step_mm| {
+                let settings = TableSettings {
+                    step_mm,
+                    ..TableSettings::default()
+                };
+                let m = crate::contact::hertz::Material::default();
+                build_table(w, w, &rail, &TrackGeometry::default(), &m, &settings).unwrap()
+            })
+        };
+        let settings = fixed_distance(400.0);
+        let v = VehicleParams::default();
+        for wheel in [
+            crate::profile::Profile::s1002(),
+            s1002_with_flank_cut(3.0, -38.0, 6.0),
+        ] {
+            let [default, fine] = tables(&wheel);
+            assert_eq!(fine.states().len(), 2 * default.states().len() - 1);
+            for sec in [
+                curve(Some(600.0), 80.0, 60.0),
+                curve(Some(400.0), 60.0, 120.0),
+            ] {
+                let a = run(&default, &sec, &settings, &v, None)
+                    .load
+                    .total_mg_per_m();
+                let b = run(&fine, &sec, &settings, &v, None).load.total_mg_per_m();
+                assert!(
+                    (a / b - 1.0).abs() < 0.015,
+                    "{} R {:?}: {a} vs {b}",
+                    wheel.name(),
+                    sec.radius_m
+                );
+            }
+        }
+    }
+
+    #[test]
     fn reusing_the_jacobians_and_sampling_every_8_steps_keep_the_section_wear_within_one_percent() {
         // Against a Jacobian assembled and factorised every step and wear sampled every
         // step (measured: R 600 m 0.12448 vs 0.12421 mg/m, R 400 m 0.35102 vs 0.35152);
