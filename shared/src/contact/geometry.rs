@@ -136,7 +136,7 @@ impl Default for TableSettings {
         Self {
             first_shift_mm: -12.0,
             last_shift_mm: 12.0,
-            step_mm: 0.1,
+            step_mm: WEAR_TABLE_STEP_MM,
             yaw_rad_per_mm: 0.0,
             wheel_datum_from_flange_back_mm: 70.0,
             flange_split_angle_rad: 0.5,
@@ -151,8 +151,8 @@ impl Default for TableSettings {
     }
 }
 
-/// Default shift step of the wear loop's contact tables, mm (`[contact] table_step_mm`;
-/// the same as [`TableSettings`]' default). Converged: halving it moves a section's wear
+/// Default shift step of the contact tables, mm ([`TableSettings`]' default and the
+/// scenario's `[contact] table_step_mm`). Converged: halving it moves a section's wear
 /// mass by ≤ 1.5 % (test `halving_the_table_step_moves_the_section_wear_by_less_than_
 /// 1_5_percent`). 0.2 mm halves the tables' time (13 % of a line realization, ≈ 30 % of
 /// a paper one, 2026-12-21), but the dynamics reads a table between samples, so a

@@ -1174,7 +1174,6 @@ mod tests {
         use crate::contact::geometry::{
             TableSettings, TrackGeometry, WEAR_TABLE_STEP_MM, build_table, s1002_with_flank_cut,
         };
-        assert_eq!(WEAR_TABLE_STEP_MM, TableSettings::default().step_mm);
         let rail = crate::profile::Profile::uic60();
         let tables = |w: &crate::profile::Profile| {
             [WEAR_TABLE_STEP_MM, WEAR_TABLE_STEP_MM / 2.0].map(|step_mm| {
