@@ -35,8 +35,9 @@ pub struct LineArgs {
     /// short-step mileages on tight curves at ≈ 20× the cost).
     #[arg(long)]
     pub update_tolerance_mm: Option<f64>,
-    /// Reuse a section kind's wear loads in later steps while no wheel profile has moved
-    /// by more than this since they were computed, mm along the profile normal (default
+    /// Reuse a section kind's wear loads in later steps while the wheel profiles, at the
+    /// rate they moved before the loads were computed, have moved by less than this
+    /// since, mm along the profile normal (default
     /// 0.1, the published value, or the scenario's `sweep.reuse_tolerance_mm`; 0
     /// computes every load every step, at twice the section runs on a curvy line).
     #[arg(long)]

@@ -1,6 +1,7 @@
-//! Contact table build (S1002 on UIC60, both wheels, −12..12 mm at 0.1 mm), the build
-//! for a worn wheelset whose thinned flanges widen the table, and one table lookup.
-//! Goals (issue 2): build ≤ 5 ms, lookup ≤ 50 ns on one core.
+//! Contact table build (S1002 on UIC60, both wheels, −12..12 mm at 0.1 mm) with every
+//! sample solved, the same for a worn wheelset whose thinned flanges widen the table,
+//! the lazy build alone (its centred sample and ends; the rest are solved when read),
+//! and one table lookup. Goals (issue 2): build ≤ 5 ms, lookup ≤ 50 ns on one core.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
@@ -14,7 +15,23 @@ fn bench(c: &mut Criterion) {
     let track = TrackGeometry::default();
     let material = Material::default();
     let settings = TableSettings::default();
+    let solved = |w: &Profile| {
+        let t = build_table(
+            black_box(w),
+            black_box(w),
+            black_box(&rail),
+            &track,
+            &material,
+            &settings,
+        )
+        .expect("the table builds");
+        black_box(t.states());
+        t
+    };
     c.bench_function("build_table s1002/uic60 -12..12 mm step 0.1", |b| {
+        b.iter(|| solved(&wheel))
+    });
+    c.bench_function("build_table lazily (centre and ends solved)", |b| {
         b.iter(|| {
             build_table(
                 black_box(&wheel),
@@ -39,19 +56,9 @@ fn bench(c: &mut Criterion) {
         .with_heights(worn_heights)
         .expect("the worn profile is valid");
     c.bench_function("build_table worn flanges (widens to engage them)", |b| {
-        b.iter(|| {
-            build_table(
-                black_box(&worn),
-                black_box(&worn),
-                black_box(&rail),
-                &track,
-                &material,
-                &settings,
-            )
-        })
+        b.iter(|| solved(&worn))
     });
-    let table = build_table(&wheel, &wheel, &rail, &track, &material, &settings)
-        .expect("standard table builds");
+    let table = solved(&wheel);
     let mut s = -11.93;
     c.bench_function("lookup", |b| {
         b.iter(|| {

@@ -41,7 +41,8 @@ use serde::{Deserialize, Serialize};
 use super::hertz::{Material, hertz_ellipse};
 use super::kalker::creep_coefficients;
 use super::table::{
-    FlangeContact, TableError, WheelContact, WheelsetContactState, WheelsetContactTable,
+    FlangeContact, SampleSolver, TableError, WheelContact, WheelsetContactState,
+    WheelsetContactTable,
 };
 use crate::profile::{Profile, ProfileError, ProfileKind};
 
@@ -256,6 +257,8 @@ pub enum GeometryError {
     },
     #[error(transparent)]
     Table(#[from] TableError),
+    #[error("{0}")]
+    Unsolved(String),
 }
 
 /// Left or right wheel (as seen in the direction of travel).
@@ -294,7 +297,9 @@ pub struct GeometryReport {
 pub const NO_FLANGE_GAP_MM: f64 = 1.0e3;
 
 /// Builds the contact table of a wheelset with the given wheel profiles on two rails
-/// of profile `rail` (mirrored for the left side).
+/// of profile `rail` (mirrored for the left side). The samples are solved when first
+/// read (see [`WheelsetContactTable`]); the centred one and the two ends are solved here,
+/// the ends to decide the widening (`TableSettings::flange_engagement_mm`).
 pub fn build_table(
     left_wheel: &Profile,
     right_wheel: &Profile,
@@ -303,11 +308,94 @@ pub fn build_table(
     material: &Material,
     settings: &TableSettings,
 ) -> Result<WheelsetContactTable, GeometryError> {
-    build_table_with_report(left_wheel, right_wheel, rail, track, material, settings)
-        .map(|(t, _)| t)
+    build_table_after(
+        left_wheel,
+        right_wheel,
+        rail,
+        track,
+        material,
+        settings,
+        None,
+    )
 }
 
-/// [`build_table`], also returning the jumps and flange contact shifts it found.
+/// [`build_table`] for profiles that a little wear has made of those of `previous` (the
+/// same wheelset's table of the last wear step): each sample's solve starts from the
+/// roll and contact points of the previous table's sample at the same shift where that
+/// one was solved (a few near searches instead of scans from the centred roll). Each
+/// solve ends on a scan for the lowest contact at its roll, so the start decides only
+/// where a flat, conformal gap leaves the minimiser ill-determined (a flank cut hugging
+/// the gauge corner in deep flange overlap: 5 of 241 samples, ≤ 0.05 mm, test
+/// `a_table_solves_its_samples_when_read_and_the_order_and_threads_change_no_bit`).
+/// `previous` must no longer be read: which of its samples were solved is then
+/// settled, so the table does not depend on the order of the reads or their threads.
+pub fn build_table_after(
+    left_wheel: &Profile,
+    right_wheel: &Profile,
+    rail: &Profile,
+    track: &TrackGeometry,
+    material: &Material,
+    settings: &TableSettings,
+    previous: Option<&WheelsetContactTable>,
+) -> Result<WheelsetContactTable, GeometryError> {
+    check_inputs(left_wheel, right_wheel, rail, track, settings)?;
+    let solver = Solver::new(left_wheel, right_wheel, rail, track, material, settings)?;
+    let centred = solver.solve(0.0, Start::Roll(0.0))?;
+    let count = |s: &TableSettings| {
+        ((s.last_shift_mm - s.first_shift_mm) / s.step_mm + 1e-9).floor() as usize + 1
+    };
+    let mut sampler = TableSolver {
+        solver,
+        origin_mm: settings.first_shift_mm,
+        step_mm: settings.step_mm,
+        index_of_origin: 0,
+        roll_guess_rad: centred.roll_rad,
+        centred_rise_mm: centred.rise_mm,
+        starts: Vec::new(),
+    };
+    let n = count(settings);
+    let first = sampler.solve_at(0)?;
+    let last = sampler.solve_at(n - 1)?;
+    // Shifts are `origin + j·step` for whole j in the given range and its widening alike:
+    // the solved ends are samples of the wider table too.
+    let (settings, k) = match widened(first.left_flange.gap_mm, last.right_flange.gap_mm, settings)
+    {
+        Some(wider) => {
+            check_inputs(left_wheel, right_wheel, rail, track, &wider)?;
+            let k = ((settings.first_shift_mm - wider.first_shift_mm) / settings.step_mm).round();
+            (wider, k as usize)
+        }
+        None => (settings.clone(), 0),
+    };
+    let n_all = count(&settings);
+    sampler.index_of_origin = k as i64;
+    if let Some(p) = previous {
+        sampler.starts = (0..n_all)
+            .map(|i| {
+                let u = p.position(sampler.shift_of(i));
+                let j = u.round();
+                let on_grid = (u - j).abs() < 1e-6 && j >= 0.0 && (j as usize) < p.len();
+                if !on_grid {
+                    return None;
+                }
+                let st = p.solved_state(j as usize)?;
+                let start = (st.roll_rad, st.right.wheel_y_mm, st.left.wheel_y_mm);
+                (start.0.is_finite() && start.1.is_finite() && start.2.is_finite()).then_some(start)
+            })
+            .collect();
+    }
+    let known = vec![(k, first), (k + n - 1, last)];
+    Ok(WheelsetContactTable::lazy(
+        settings.first_shift_mm,
+        settings.step_mm,
+        n_all,
+        Box::new(sampler),
+        known,
+    )?)
+}
+
+/// [`build_table`] with every sample solved, also returning the jumps and flange
+/// contact shifts it found.
 pub fn build_table_with_report(
     left_wheel: &Profile,
     right_wheel: &Profile,
@@ -316,80 +404,75 @@ pub fn build_table_with_report(
     material: &Material,
     settings: &TableSettings,
 ) -> Result<(WheelsetContactTable, GeometryReport), GeometryError> {
-    let mut settings = settings.clone();
-    let settings = &mut settings;
-    check_inputs(left_wheel, right_wheel, rail, track, settings)?;
-    let solver = Solver::new(left_wheel, right_wheel, rail, track, material, settings)?;
-    // Shifts are `origin + j·step` for whole j, the same numbers in every round, and each
-    // solve starts from the roll of its neighbour on the centre's side: a widening keeps
-    // the samples it has (they are the solves it would repeat) and marches on outwards.
-    let origin_mm = settings.first_shift_mm;
-    let step_mm = settings.step_mm;
-    let count = |first: f64, last: f64| ((last - first) / step_mm + 1e-9).floor() as usize + 1;
-    let centred = solver.solve(0.0, 0.0)?;
-    // Solved (uncentred) samples and the index j of the first one.
-    let mut solved: Vec<WheelsetContactState> = Vec::new();
-    let mut j_first: i64 = 0;
-    loop {
-        if !solved.is_empty() {
-            check_inputs(left_wheel, right_wheel, rail, track, settings)?;
-        }
-        let n = count(settings.first_shift_mm, settings.last_shift_mm);
-        let j0 = -(((origin_mm - settings.first_shift_mm) / step_mm).round() as i64);
-        let shift = |j: i64| origin_mm + j as f64 * step_mm;
-        let mut states = vec![WheelsetContactState::default(); n];
-        let kept = (j_first - j0).max(0) as usize;
-        // Each march starts from its neighbour's roll: outwards from the centre, or for a
-        // widened table outwards from the ends of the kept samples.
-        let (up_from, down_from, phi_up, phi_down) = match (solved.first(), solved.last()) {
-            (Some(first), Some(last)) if kept + solved.len() <= n => {
-                states[kept..kept + solved.len()].clone_from_slice(&solved);
-                (kept + solved.len(), kept, last.roll_rad, first.roll_rad)
-            }
-            _ => {
-                let i0 = ((0.0 - settings.first_shift_mm) / step_mm)
-                    .round()
-                    .clamp(0.0, (n - 1) as f64) as usize;
-                (i0, i0, centred.roll_rad, centred.roll_rad)
-            }
+    let table = build_table(left_wheel, right_wheel, rail, track, material, settings)?;
+    let states = table.states();
+    if let Some(why) = table.failure() {
+        return Err(GeometryError::Unsolved(why));
+    }
+    let report = report(&states, table.first_shift_mm(), settings);
+    Ok((table, report))
+}
+
+/// Solves sample i of a table at shift `origin + (i − index_of_origin)·step`.
+struct TableSolver {
+    solver: Solver,
+    origin_mm: f64,
+    step_mm: f64,
+    index_of_origin: i64,
+    /// Where no `starts` entry is: start from this roll with a scan of every node.
+    roll_guess_rad: f64,
+    /// The rise of the centred wheelset, which every sample's rise is measured from.
+    centred_rise_mm: f64,
+    /// Per sample (or empty): roll and right and left wheel contact points to start
+    /// from ([`build_table_after`]).
+    starts: Vec<Option<(f64, f64, f64)>>,
+}
+
+impl TableSolver {
+    fn shift_of(&self, i: usize) -> f64 {
+        self.origin_mm + (i as i64 - self.index_of_origin) as f64 * self.step_mm
+    }
+
+    fn solve_at(&self, i: usize) -> Result<WheelsetContactState, GeometryError> {
+        let start = match self.starts.get(i) {
+            Some(Some((roll, right, left))) => Start::Near(*roll, *right, *left),
+            _ => Start::Roll(self.roll_guess_rad),
         };
-        let mut phi = phi_up;
-        for (i, slot) in states.iter_mut().enumerate().skip(up_from) {
-            let st = solver.solve(shift(j0 + i as i64), phi)?;
-            phi = st.roll_rad;
-            *slot = st;
-        }
-        phi = phi_down;
-        for i in (0..down_from).rev() {
-            let st = solver.solve(shift(j0 + i as i64), phi)?;
-            phi = st.roll_rad;
-            states[i] = st;
-        }
-        solved.clone_from(&states);
-        j_first = j0;
-        for st in &mut states {
-            st.rise_mm -= centred.rise_mm;
-        }
-        let report = report(&states, settings);
-        let table = WheelsetContactTable::from_samples(settings.first_shift_mm, step_mm, states)?;
-        match widened(&table, settings) {
-            Some(wider) => *settings = wider,
-            None => return Ok((table, report)),
-        }
+        let mut st = self.solver.solve(self.shift_of(i), start)?;
+        st.rise_mm -= self.centred_rise_mm;
+        Ok(st)
     }
 }
 
-/// The range to build again when a flange is engaged less than
-/// `settings.flange_engagement_mm` deep at the end of `table` on its side (None when it
+/// Where a roll solve starts.
+#[derive(Clone, Copy)]
+enum Start {
+    /// From a roll, scanning every node of both treads.
+    Roll(f64),
+    /// From a roll and the right and left wheels' contact points near which to search.
+    Near(f64, f64, f64),
+}
+
+impl SampleSolver for TableSolver {
+    fn solve(&self, index: usize) -> Result<WheelsetContactState, String> {
+        self.solve_at(index).map_err(|e| e.to_string())
+    }
+}
+
+/// The range to build instead when a flange is engaged less than
+/// `settings.flange_engagement_mm` deep at the end of the table on its side, given the
+/// left flange's gap at its first sample and the right one's at its last (None when it
 /// is, when there is no room left or when widening is off); the wider settings do not
 /// widen again.
-fn widened(table: &WheelsetContactTable, settings: &TableSettings) -> Option<TableSettings> {
+fn widened(
+    first_left_gap_mm: f64,
+    last_right_gap_mm: f64,
+    settings: &TableSettings,
+) -> Option<TableSettings> {
     let need = settings.flange_engagement_mm;
     if need <= 0.0 || settings.yaw_rad_per_mm != 0.0 {
         return None;
     }
-    let states = table.states();
-    let (first, last) = (states.first()?, states.last()?);
     // How far each end's flange falls short of being engaged `need` deep; the gap closes
     // at 0.95–1 mm per mm of shift once engaged, hence the 1 mm allowance.
     let short = |gap: f64| {
@@ -399,15 +482,14 @@ fn widened(table: &WheelsetContactTable, settings: &TableSettings) -> Option<Tab
             gap + need
         }
     };
-    let shortfall = short(first.left_flange.gap_mm).max(short(last.right_flange.gap_mm));
+    let shortfall = short(first_left_gap_mm).max(short(last_right_gap_mm));
     let room = settings.max_shift_mm - settings.last_shift_mm.max(-settings.first_shift_mm);
     let grow = (shortfall + 1.0).min(room);
     if shortfall <= 0.0 || grow <= 0.0 {
         return None;
     }
-    // Whole steps on both sides: the inner samples stay on the grid (the build keeps
-    // them), and a symmetric table stays symmetric (its swapped wheelset is still its
-    // mirror image).
+    // Whole steps on both sides: the inner samples stay on the grid, and a symmetric
+    // table stays symmetric (its swapped wheelset is still its mirror image).
     let k = (grow / settings.step_mm).ceil();
     Some(TableSettings {
         first_shift_mm: settings.first_shift_mm - k * settings.step_mm,
@@ -673,8 +755,8 @@ impl TrackRail {
 }
 
 /// One wheel as the solver sees it.
-struct WheelSide<'a> {
-    profile: &'a Profile,
+struct WheelSide {
+    profile: Profile,
     /// +1 right wheel, −1 left: wheelset lateral u = sign·(datum + y_w).
     sign: f64,
     datum_mm: f64,
@@ -685,11 +767,12 @@ struct WheelSide<'a> {
     flange_lo: Option<f64>,
 }
 
-struct Solver<'a> {
-    rail: &'a Profile,
+/// Owns its profiles: a table keeps its solver to solve samples when they are first read.
+struct Solver {
+    rail: Profile,
     track_rail: TrackRail,
-    left: WheelSide<'a>,
-    right: WheelSide<'a>,
+    left: WheelSide,
+    right: WheelSide,
     yaw_rad_per_mm: f64,
     hertz: HertzData,
 }
@@ -716,11 +799,11 @@ struct Placed {
     dz_phi: f64,
 }
 
-impl<'a> Solver<'a> {
+impl Solver {
     fn new(
-        left: &'a Profile,
-        right: &'a Profile,
-        rail: &'a Profile,
+        left: &Profile,
+        right: &Profile,
+        rail: &Profile,
         track: &TrackGeometry,
         material: &Material,
         settings: &TableSettings,
@@ -733,10 +816,10 @@ impl<'a> Solver<'a> {
             load_n: settings.reference_load_n,
         };
         let datum = 0.5 * track.back_to_back_mm + settings.wheel_datum_from_flange_back_mm;
-        let side = |p: &'a Profile, sign: f64| {
+        let side = |p: &Profile, sign: f64| {
             let (lo, flange) = split_point(p, settings.flange_split_angle_rad);
             WheelSide {
-                profile: p,
+                profile: p.clone(),
                 sign,
                 datum_mm: datum,
                 r0_mm: track.nominal_radius_mm,
@@ -746,7 +829,7 @@ impl<'a> Solver<'a> {
             }
         };
         Ok(Self {
-            rail,
+            rail: rail.clone(),
             track_rail,
             left: side(left, -1.0),
             right: side(right, 1.0),
@@ -894,7 +977,7 @@ impl<'a> Solver<'a> {
         near: Option<f64>,
     ) -> Option<(f64, f64, f64)> {
         let (sp, cp) = phi.sin_cos();
-        let p = w.profile;
+        let p = &w.profile;
         let (dy, y0) = (p.dy_mm(), p.y0_mm());
         let yk = match near {
             Some(y) => y,
@@ -979,15 +1062,16 @@ impl<'a> Solver<'a> {
         refine_min(lateral, slope, (a, b), centre)
     }
 
-    /// Solves the wheelset position at shift s (starting from roll `phi_guess`).
-    fn solve(&self, s: f64, phi_guess: f64) -> Result<WheelsetContactState, GeometryError> {
+    /// Solves the wheelset position at shift s.
+    fn solve(&self, s: f64, start: Start) -> Result<WheelsetContactState, GeometryError> {
         let yaw = self.yaw_rad_per_mm * s;
         let no_contact = |w: &WheelSide| GeometryError::NoContact {
             wheel: w.profile.name().into(),
             rail: self.rail.name().into(),
             shift_mm: s,
         };
-        let eval = |phi: f64, near: Option<(f64, f64)>| -> Result<_, GeometryError> {
+        type Solved = ((f64, f64, f64), (f64, f64, f64));
+        let eval = |phi: f64, near: Option<(f64, f64)>| -> Result<Solved, GeometryError> {
             let r = self
                 .tread_min(&self.right, s, phi, yaw, near.map(|n| n.0))
                 .ok_or_else(|| no_contact(&self.right))?;
@@ -998,33 +1082,77 @@ impl<'a> Solver<'a> {
         };
         // f(φ) = right gap − left gap increases with φ (raising the right wheel).
         let (mut lo, mut hi) = (-0.1, 0.1);
+        let (phi_guess, near) = match start {
+            Start::Roll(phi) => (phi, None),
+            Start::Near(phi, right, left) => (phi, Some((right, left))),
+        };
         let mut phi = phi_guess.clamp(lo, hi);
-        let mut sol = eval(phi, None)?;
+        let mut sol = eval(phi, near)?;
+        // Whether `sol` comes from scanning every node (else from refining near the last
+        // minimisers, which follows a local minimum as the roll moves).
+        let mut scanned = near.is_none();
+        // The last solutions with f < 0 and f > 0, for a bracket that closes on a jump.
+        let (mut below, mut above) = (None, None);
         for _ in 0..60 {
             let (r, l) = sol;
             let f = r.1 - l.1;
-            if f.abs() < 1e-10 {
-                break;
+            let mut converged = f.abs() < 1e-10;
+            let mut next = phi;
+            if !converged {
+                if f > 0.0 {
+                    hi = phi;
+                    above = Some((phi, sol));
+                } else {
+                    lo = phi;
+                    below = Some((phi, sol));
+                }
+                let df = r.2 - l.2;
+                next = if df > 0.0 { phi - f / df } else { f64::NAN };
+                if !(next > lo && next < hi) {
+                    next = 0.5 * (lo + hi);
+                }
+                converged = (hi - lo) < 1e-15;
+                if converged {
+                    // A jump of a contact point between two rolls 1e-15 apart: a
+                    // two-point contact. The side whose gaps differ less, so that the
+                    // mirrored wheelset lands on the mirrored side (the last iterate's
+                    // side is a matter of rounding).
+                    let gap = |x: &(f64, Solved)| (x.1.0.1 - x.1.1.1).abs();
+                    if let (Some(b), Some(a)) = (below, above) {
+                        (phi, sol) = if gap(&b) <= gap(&a) { b } else { a };
+                    }
+                }
             }
-            if f > 0.0 {
-                hi = phi;
-            } else {
-                lo = phi;
-            }
-            let df = r.2 - l.2;
-            let mut next = if df > 0.0 { phi - f / df } else { f64::NAN };
-            if !(next > lo && next < hi) {
-                next = 0.5 * (lo + hi);
-            }
-            if (hi - lo) < 1e-15 {
-                break;
+            if converged {
+                if scanned {
+                    break;
+                }
+                // The roll has moved since the last scan, and the lowest contact with
+                // it: a minimiser that another one has undercut (a jump of the contact
+                // point) is not the contact. Go on from the scan's if it found another.
+                let full = eval(phi, None)?;
+                scanned = true;
+                let same = |a: f64, b: f64, w: &WheelSide| (a - b).abs() <= 0.5 * w.profile.dy_mm();
+                let found_again =
+                    same(full.0.0, r.0, &self.right) && same(full.1.0, l.0, &self.left);
+                // The scan's minimisers either way: refined from the scan's nodes they
+                // depend on the roll alone, not on the path of the iterations (a flat,
+                // conformal gap leaves a minimiser refined from elsewhere a little off).
+                sol = full;
+                if found_again {
+                    break;
+                }
+                continue;
             }
             phi = next;
-            // Roll steps after the first are tiny: search near the minimisers.
+            // Roll steps after the first are small: search near the minimisers.
             sol = eval(phi, Some((sol.0.0, sol.1.0)))?;
+            scanned = false;
         }
         let (r, l) = sol;
-        let h = -r.1;
+        // The wheel that reaches its rail first carries the wheelset (the other's gap
+        // is left where a jump keeps f from closing).
+        let h = -r.1.min(l.1);
         let (sp, cp) = phi.sin_cos();
         let right = self.contact_at(&self.right, s, sp, cp, yaw, r.0);
         let left = self.contact_at(&self.left, s, sp, cp, yaw, l.0);
@@ -1066,7 +1194,7 @@ impl<'a> Solver<'a> {
         let g0 = self.gap(w, s, sp, cp, yaw, y_w);
         let cos = c.contact_angle_rad.cos().abs();
         let rise = |y: f64| (self.gap(w, s, sp, cp, yaw, y) - g0) * cos;
-        attach_hertz_kalker(&mut c, &self.hertz, rise, w.profile);
+        attach_hertz_kalker(&mut c, &self.hertz, rise, &w.profile);
         c
     }
 
@@ -1079,7 +1207,7 @@ impl<'a> Solver<'a> {
             };
         };
         let lateral = |y_w: f64| self.flange_clearance(w, s, sp, cp, yaw, h, y_w);
-        let p = w.profile;
+        let p = &w.profile;
         let (dy, y0) = (p.dy_mm(), p.y0_mm());
         let k_lo = ((flange_lo - y0) / dy).ceil() as usize;
         let k_hi = ((w.tread_lo - y0) / dy).floor() as usize;
@@ -1416,12 +1544,16 @@ fn conformal_reach(
     None
 }
 
-fn report(states: &[WheelsetContactState], settings: &TableSettings) -> GeometryReport {
+fn report(
+    states: &[WheelsetContactState],
+    first_shift_mm: f64,
+    settings: &TableSettings,
+) -> GeometryReport {
     let mut jumps = Vec::new();
     let limit = settings
         .jump_min_mm
         .max(settings.jump_slope * settings.step_mm);
-    let shift = |i: usize| settings.first_shift_mm + i as f64 * settings.step_mm;
+    let shift = |i: usize| first_shift_mm + i as f64 * settings.step_mm;
     for (i, w) in states.windows(2).enumerate() {
         for (side, a, b) in [
             (Side::Left, w[0].left.wheel_y_mm, w[1].left.wheel_y_mm),
@@ -1649,7 +1781,7 @@ mod tests {
             let side = &solver.right;
             let flange_lo = side.flange_lo.unwrap();
             for shift in [-10.0, -4.0, 0.0, 3.0, 5.5, 7.0, 9.0, 12.0] {
-                let st = solver.solve(shift, 0.0).unwrap();
+                let st = solver.solve(shift, Start::Roll(0.0)).unwrap();
                 let (sp, cp) = st.roll_rad.sin_cos();
                 let h = st.rise_mm;
                 let n = ((side.tread_lo - flange_lo) / 1e-3) as usize;
@@ -1786,6 +1918,86 @@ mod tests {
         assert!(short.lookup(8.0).right_flange.gap_mm < 0.0);
         assert!(short.lookup(-8.0).left_flange.gap_mm < 0.0);
         assert!(short.lookup(f64::NAN).right_flange.gap_mm.is_finite());
+    }
+
+    /// A worn pair with two-point contacts: S1002 with a 3 mm flank cut on the left,
+    /// new on the right, on UIC60.
+    fn worn_pair_table(previous: Option<&WheelsetContactTable>) -> WheelsetContactTable {
+        build_table_after(
+            &s1002_with_flank_cut(3.0, -38.0, 6.0),
+            &Profile::s1002(),
+            &Profile::uic60(),
+            &TrackGeometry::default(),
+            &Material::default(),
+            &TableSettings::default(),
+            previous,
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn a_table_solves_its_samples_when_read_and_the_order_and_threads_change_no_bit() {
+        let reference = worn_pair_table(None);
+        assert_eq!(
+            reference.solved_count(),
+            2,
+            "the ends only, for the widening"
+        );
+        let all = reference.states();
+        assert_eq!(reference.solved_count(), reference.len());
+        // Read from the far end inwards on two threads at once, lookups between samples.
+        let other = worn_pair_table(None);
+        let n = other.len();
+        std::thread::scope(|sc| {
+            for t in 0..2 {
+                let other = &other;
+                sc.spawn(move || {
+                    for i in (0..n - 1).rev().filter(|i| i % 2 == t) {
+                        let shift = other.first_shift_mm() + (i as f64 + 0.5) * other.step_mm();
+                        other.lookup(shift);
+                    }
+                });
+            }
+        });
+        assert_eq!(other.states(), all, "bit for bit");
+        // Started from a table of other profiles (every sample's roll and contact
+        // points a step of wear away): the same samples, except where a flat, conformal
+        // gap leaves the minimiser ill-determined (this flank cut hugging the gauge
+        // corner in deep flange overlap beyond −11 mm: ≤ 0.05 mm in contact points and
+        // gaps, 4e-5 rad in roll).
+        let from = build_table(
+            &s1002_with_flank_cut(2.9, -38.0, 6.0),
+            &Profile::s1002(),
+            &Profile::uic60(),
+            &TrackGeometry::default(),
+            &Material::default(),
+            &TableSettings::default(),
+        )
+        .unwrap();
+        from.states();
+        let started = worn_pair_table(Some(&from));
+        let (mut worst_mm, mut worst_rad, mut same) = (0.0f64, 0.0f64, 0);
+        for (p, q) in started.states().iter().zip(&all) {
+            let mm = [
+                (p.left.wheel_y_mm, q.left.wheel_y_mm),
+                (p.right.wheel_y_mm, q.right.wheel_y_mm),
+                (p.left.rolling_radius_mm, q.left.rolling_radius_mm),
+                (p.right_flange.gap_mm, q.right_flange.gap_mm),
+                (p.left_flange.gap_mm, q.left_flange.gap_mm),
+            ]
+            .iter()
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f64::max);
+            let rad = (p.roll_rad - q.roll_rad).abs();
+            same += usize::from(mm < 1e-6 && rad < 1e-9);
+            worst_mm = worst_mm.max(mm);
+            worst_rad = worst_rad.max(rad);
+        }
+        assert!(
+            worst_mm < 0.1 && worst_rad < 1e-4,
+            "{worst_mm} mm, {worst_rad} rad"
+        );
+        assert!(same * 10 > 9 * all.len(), "{same} of {} samples", all.len());
     }
 
     #[test]

@@ -1,9 +1,9 @@
-//! What the dynamics reads of a contact table besides its samples: the slopes of every
-//! interval (rolling radius, tangent of the contact angle, flange gaps) and the sine and
-//! cosine of every sample's tread contact angle.
+//! What the dynamics reads of a contact table at one shift: the interpolated contacts,
+//! the slopes of the interval (rolling radius, tangent of the contact angle, flange
+//! gaps) and the sine and cosine of the tread contact angles from the nearest sample.
 
 use super::geometry::NO_FLANGE_GAP_MM;
-use super::table::{WheelsetContactState, WheelsetContactTable};
+use super::table::{Sample, WheelContact, WheelsetContactState, lerp, lerp_state, lerp_wheel};
 
 /// Slopes of a table at one shift, per mm of shift.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -13,100 +13,150 @@ pub(crate) struct TableSlopes {
     pub(crate) gap: [f64; 2],
 }
 
-/// Slopes of every interval of a contact table (interval k between samples k and k+1),
-/// made once per table ([`WheelsetContactTable::slopes`]): the integrator reads one
-/// entry per wheelset and step instead of evaluating four tangents, and the section
-/// runs of a wear step that share the table share them.
-/// Indexed by the position on its table's grid (`WheelsetContactTable::position`).
-#[derive(Clone, Debug, PartialEq)]
-pub(crate) struct SlopeTable {
-    slopes: Vec<TableSlopes>,
-    /// Below the first and beyond the last sample: the contacts are held, the flange
-    /// gaps go on with the shift (`WheelsetContactTable::flange_gaps_at`).
-    beyond: [TableSlopes; 2],
-    /// Per sample and side (0 left, 1 right): tread contact angle δ, sin δ, cos δ.
-    tread_trig: Vec<[[f64; 3]; 2]>,
+/// A shift located in a table ([`super::table::WheelsetContactTable::at`]): between
+/// samples `a` and `b` at fraction `t`, or held at sample `a` (at and beyond the table's
+/// ends, `beyond_mm` past it: negative below the first sample, 0 for a NaN shift).
+/// Sides are indexed 0 left, 1 right as this table sees them (`flip` exchanges the
+/// samples' sides for a mirrored table).
+#[derive(Clone, Copy)]
+pub struct TableAt<'t> {
+    a: &'t Sample,
+    b: &'t Sample,
+    t: f64,
+    beyond_mm: f64,
+    held: bool,
+    flip: usize,
+    step_mm: f64,
 }
 
-impl SlopeTable {
-    pub(crate) fn of(t: &WheelsetContactTable) -> Self {
-        let h = t.step_mm();
-        let d = |x: f64, y: f64| (y - x) / h;
-        let slopes = t
-            .states()
-            .windows(2)
-            .map(|w| {
-                let (a, b) = (&w[0], &w[1]);
-                TableSlopes {
-                    radius: [
-                        d(a.left.rolling_radius_mm, b.left.rolling_radius_mm),
-                        d(a.right.rolling_radius_mm, b.right.rolling_radius_mm),
-                    ],
-                    tan_angle_per_mm: [
-                        d(
-                            a.left.contact_angle_rad.tan(),
-                            b.left.contact_angle_rad.tan(),
-                        ),
-                        d(
-                            a.right.contact_angle_rad.tan(),
-                            b.right.contact_angle_rad.tan(),
-                        ),
-                    ],
-                    gap: [
-                        d(a.left_flange.gap_mm, b.left_flange.gap_mm),
-                        d(a.right_flange.gap_mm, b.right_flange.gap_mm),
-                    ],
-                }
-            })
-            .collect();
-        let trig = |d: f64| {
-            let (sd, cd) = d.sin_cos();
-            [d, sd, cd]
-        };
-        let tread_trig = t
-            .states()
-            .iter()
-            .map(|s| {
-                [
-                    trig(s.left.contact_angle_rad),
-                    trig(s.right.contact_angle_rad),
-                ]
-            })
-            .collect();
-        let beyond = |s: &WheelsetContactState| TableSlopes {
-            radius: [0.0; 2],
-            tan_angle_per_mm: [0.0; 2],
-            gap: [
-                if s.left_flange.gap_mm >= NO_FLANGE_GAP_MM {
-                    0.0
-                } else {
-                    1.0
-                },
-                if s.right_flange.gap_mm >= NO_FLANGE_GAP_MM {
-                    0.0
-                } else {
-                    -1.0
-                },
-            ],
-        };
-        let states = t.states();
+impl<'t> TableAt<'t> {
+    #[inline(always)]
+    pub(crate) fn new(
+        a: &'t Sample,
+        b: &'t Sample,
+        t: f64,
+        beyond_mm: f64,
+        held: bool,
+        flip: usize,
+        step_mm: f64,
+    ) -> Self {
         Self {
-            slopes,
-            beyond: [beyond(&states[0]), beyond(&states[states.len() - 1])],
-            tread_trig,
+            a,
+            b,
+            t,
+            beyond_mm,
+            held,
+            flip,
+            step_mm,
         }
     }
 
-    /// sin δ and cos δ of the tread contact angle `delta` that the table interpolated at
-    /// its position `u`, from the nearest sample's δ_k by the angle-sum formula with a short
-    /// Taylor series for the small difference e = δ − δ_k (exact to rounding for
-    /// |e| ≤ 0.05 rad: the first neglected terms are e⁹/9! and e¹⁰/10! < 1e-17); a larger
-    /// difference (a jump of the contact point between samples) takes `sin_cos`.
+    /// The tread contact of one side (0 left, 1 right).
     #[inline(always)]
-    pub(crate) fn tread_sin_cos(&self, u: f64, side: usize, delta: f64) -> (f64, f64) {
-        let u = u.max(0.0);
-        let k = ((u + 0.5) as usize).min(self.tread_trig.len() - 1);
-        let [dk, sk, ck] = self.tread_trig[k][side];
+    pub fn tread(&self, side: usize) -> WheelContact {
+        let s = side ^ self.flip;
+        if self.held {
+            self.a.tread[s]
+        } else {
+            lerp_wheel(&self.a.tread[s], &self.b.tread[s], self.t)
+        }
+    }
+
+    /// The left and right tread contacts.
+    #[inline(always)]
+    pub fn treads(&self) -> [WheelContact; 2] {
+        [self.tread(0), self.tread(1)]
+    }
+
+    /// The flange contact of one side (its position, angle, curvatures, Hertz and
+    /// Kalker data; the gap is [`Self::flange_gaps_mm`]).
+    #[inline(always)]
+    pub fn flange(&self, side: usize) -> WheelContact {
+        let s = side ^ self.flip;
+        if self.held {
+            self.a.flange[s].contact
+        } else {
+            lerp_wheel(&self.a.flange[s].contact, &self.b.flange[s].contact, self.t)
+        }
+    }
+
+    /// The left and right flange gaps, mm. Beyond the table's ends a rigid shift of δ
+    /// further right closes the right gap and opens the left one by δ (the roll is held
+    /// there too): holding the gaps instead would hold the flange force at its end
+    /// value, and a worn flange whose contact lies past the end could not stop the
+    /// wheelset (it ran hundreds of mm off the track on a worn S1002 in an R 300 m
+    /// curve). A side without a flange candidate keeps its no-flange gap.
+    #[inline(always)]
+    pub fn flange_gaps_mm(&self) -> [f64; 2] {
+        let gap = |x: &Sample, side: usize| x.flange[side ^ self.flip].gap_mm;
+        if self.held {
+            let go_on = |gap: f64, closing_mm: f64| {
+                if gap >= NO_FLANGE_GAP_MM {
+                    gap
+                } else {
+                    gap - closing_mm
+                }
+            };
+            [
+                go_on(gap(self.a, 0), -self.beyond_mm),
+                go_on(gap(self.a, 1), self.beyond_mm),
+            ]
+        } else {
+            [
+                lerp(gap(self.a, 0), gap(self.b, 0), self.t),
+                lerp(gap(self.a, 1), gap(self.b, 1), self.t),
+            ]
+        }
+    }
+
+    /// The slopes of the interval holding the shift; where held, those of the rigid
+    /// shift beyond the ends (contacts constant, the gaps closing at 1 mm per mm).
+    #[inline(always)]
+    pub(crate) fn slopes(&self) -> TableSlopes {
+        if self.held {
+            let has = |side: usize| self.a.flange[side ^ self.flip].gap_mm < NO_FLANGE_GAP_MM;
+            return TableSlopes {
+                radius: [0.0; 2],
+                tan_angle_per_mm: [0.0; 2],
+                gap: [
+                    if has(0) { 1.0 } else { 0.0 },
+                    if has(1) { -1.0 } else { 0.0 },
+                ],
+            };
+        }
+        let h = self.step_mm;
+        let d = |x: f64, y: f64| (y - x) / h;
+        let (a, b) = (self.a, self.b);
+        let (l, r) = (self.flip, 1 - self.flip);
+        TableSlopes {
+            radius: [
+                d(a.tread[l].rolling_radius_mm, b.tread[l].rolling_radius_mm),
+                d(a.tread[r].rolling_radius_mm, b.tread[r].rolling_radius_mm),
+            ],
+            tan_angle_per_mm: [
+                d(a.tan_angle[l], b.tan_angle[l]),
+                d(a.tan_angle[r], b.tan_angle[r]),
+            ],
+            gap: [
+                d(a.flange[l].gap_mm, b.flange[l].gap_mm),
+                d(a.flange[r].gap_mm, b.flange[r].gap_mm),
+            ],
+        }
+    }
+
+    /// sin δ and cos δ of the tread contact angle `delta` that the table interpolated
+    /// here, from the nearest sample's δ_k by the angle-sum formula with a short Taylor
+    /// series for the small difference e = δ − δ_k (exact to rounding for |e| ≤ 0.05 rad:
+    /// the first neglected terms are e⁹/9! and e¹⁰/10! < 1e-17); a larger difference (a
+    /// jump of the contact point between samples) takes `sin_cos`.
+    #[inline(always)]
+    pub(crate) fn tread_sin_cos(&self, side: usize, delta: f64) -> (f64, f64) {
+        let near = if !self.held && self.t >= 0.5 {
+            self.b
+        } else {
+            self.a
+        };
+        let [dk, sk, ck] = near.trig[side ^ self.flip];
         let e = delta - dk;
         if e.abs() > 0.05 || e.is_nan() {
             return delta.sin_cos();
@@ -117,18 +167,18 @@ impl SlopeTable {
         (sk * ce + ck * se, ck * ce - sk * se)
     }
 
-    /// The slopes of the interval holding the table position `u`
-    /// (`WheelsetContactTable::position`; those of the held ends beyond the table).
-    #[inline(always)]
-    pub(crate) fn at(&self, u: f64) -> TableSlopes {
-        if u < 0.0 {
-            return self.beyond[0];
-        }
-        if u >= self.slopes.len() as f64 {
-            return self.beyond[1];
-        }
-        // NaN falls through to the first interval.
-        let k = (u.max(0.0) as usize).min(self.slopes.len() - 1);
-        self.slopes[k]
+    /// The whole state here (as [`super::table::WheelsetContactTable::lookup`] gives it).
+    pub fn state(&self) -> WheelsetContactState {
+        let mut s = if self.held {
+            self.a.state_seen(self.flip)
+        } else {
+            lerp_state(
+                &self.a.state_seen(self.flip),
+                &self.b.state_seen(self.flip),
+                self.t,
+            )
+        };
+        [s.left_flange.gap_mm, s.right_flange.gap_mm] = self.flange_gaps_mm();
+        s
     }
 }

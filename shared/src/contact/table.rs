@@ -18,10 +18,9 @@
 //! - Curvatures are transverse (in the y–z plane of the profile), in 1/mm, positive
 //!   for a convex surface (rail crown, wheel flange root is concave: negative).
 
-use crate::contact::geometry::NO_FLANGE_GAP_MM;
-use crate::contact::slopes::SlopeTable;
+pub use crate::contact::slopes::TableAt;
 use serde::{Deserialize, Serialize};
-use std::sync::OnceLock;
+use std::sync::{Arc, Mutex, OnceLock};
 
 /// Contact of one wheel on its rail at one lateral shift of the wheelset.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -80,23 +79,190 @@ pub struct WheelsetContactState {
     pub rise_mm: f64,
 }
 
-/// A contact table: states sampled on an equidistant grid of lateral shifts.
-#[derive(Clone, Debug, Serialize, Deserialize)]
+/// A contact table: states sampled on an equidistant grid of lateral shifts. A table
+/// that [`super::geometry::build_table`] makes solves each sample when it is first read
+/// (the section runs of a wear step read 22–30 % of them), and the value does not depend
+/// on which were read before or by which thread: each sample is solved from the same
+/// start whenever it is solved ([`super::geometry`]). Clones and the
+/// [`Self::mirrored`] table share the solved samples.
+#[derive(Clone)]
 pub struct WheelsetContactTable {
     first_shift_mm: f64,
     step_mm: f64,
-    states: Vec<WheelsetContactState>,
-    /// The interval slopes the dynamics reads, made on first use (a function of the
-    /// samples, so not part of the table's value).
-    #[serde(skip)]
-    slopes: OnceLock<SlopeTable>,
+    samples: Arc<Samples>,
+    /// Reads sample n − 1 − i of `samples` for sample i, with left and right exchanged
+    /// and the roll reversed (the swapped wheelset's table).
+    mirrored: bool,
+}
+
+/// Solves the sample at a grid index of a lazily solved table.
+pub(crate) trait SampleSolver: Send + Sync {
+    fn solve(&self, index: usize) -> Result<WheelsetContactState, String>;
+}
+
+/// One sample as the dynamics reads it: the sides indexed (0 left, 1 right), with the
+/// tangent and trigonometry of the tread contact angles made once.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Sample {
+    pub(crate) tread: [WheelContact; 2],
+    pub(crate) flange: [FlangeContact; 2],
+    pub(crate) roll_rad: f64,
+    pub(crate) rise_mm: f64,
+    /// tan δ of each tread contact (its interval slopes are their differences).
+    pub(crate) tan_angle: [f64; 2],
+    /// δ, sin δ, cos δ of each tread contact.
+    pub(crate) trig: [[f64; 3]; 2],
+}
+
+impl Sample {
+    fn of(s: &WheelsetContactState) -> Self {
+        let trig = |d: f64| {
+            let (sd, cd) = d.sin_cos();
+            [d, sd, cd]
+        };
+        Self {
+            tread: [s.left, s.right],
+            flange: [s.left_flange, s.right_flange],
+            roll_rad: s.roll_rad,
+            rise_mm: s.rise_mm,
+            tan_angle: [
+                s.left.contact_angle_rad.tan(),
+                s.right.contact_angle_rad.tan(),
+            ],
+            trig: [
+                trig(s.left.contact_angle_rad),
+                trig(s.right.contact_angle_rad),
+            ],
+        }
+    }
+
+    /// A sample that could not be solved: NaN everywhere, so that a run reading it
+    /// diverges at once and reports the table's failure.
+    fn failed() -> Self {
+        let nan = WheelContact {
+            wheel_y_mm: f64::NAN,
+            rail_y_mm: f64::NAN,
+            rolling_radius_mm: f64::NAN,
+            contact_angle_rad: f64::NAN,
+            wheel_curvature_per_mm: f64::NAN,
+            rail_curvature_per_mm: f64::NAN,
+            a_mm_per_cbrt_n: f64::NAN,
+            b_mm_per_cbrt_n: f64::NAN,
+            band_offset_mm: f64::NAN,
+            c11: f64::NAN,
+            c22: f64::NAN,
+            c23: f64::NAN,
+            c33: f64::NAN,
+        };
+        let flange = FlangeContact {
+            gap_mm: f64::NAN,
+            contact: nan,
+        };
+        Self {
+            tread: [nan; 2],
+            flange: [flange; 2],
+            roll_rad: f64::NAN,
+            rise_mm: f64::NAN,
+            tan_angle: [f64::NAN; 2],
+            trig: [[f64::NAN; 3]; 2],
+        }
+    }
+
+    /// The state, seen from the mirrored side where `flip` is 1.
+    pub(crate) fn state_seen(&self, flip: usize) -> WheelsetContactState {
+        WheelsetContactState {
+            left: self.tread[flip],
+            right: self.tread[1 - flip],
+            left_flange: self.flange[flip],
+            right_flange: self.flange[1 - flip],
+            roll_rad: if flip == 1 {
+                -self.roll_rad
+            } else {
+                self.roll_rad
+            },
+            rise_mm: self.rise_mm,
+        }
+    }
+}
+
+/// The samples of a table, solved once each.
+struct Samples {
+    cells: Box<[OnceLock<Sample>]>,
+    solver: Option<Box<dyn SampleSolver>>,
+    /// The lowest index whose sample could not be solved, and why.
+    failure: Mutex<Option<(usize, String)>>,
+}
+
+impl Samples {
+    /// Solves sample `j` (on its first read only; a thread reading it meanwhile waits).
+    #[cold]
+    #[inline(never)]
+    fn solve(&self, j: usize) -> &Sample {
+        self.cells[j].get_or_init(|| {
+            let solved = match &self.solver {
+                Some(s) => s.solve(j),
+                None => Err("the table has no solver for unsolved samples".into()),
+            };
+            match solved {
+                Ok(st) => Sample::of(&st),
+                Err(why) => {
+                    // A poisoned lock only means another reader panicked; the record
+                    // itself is a plain value.
+                    let mut f = self.failure.lock().unwrap_or_else(|e| e.into_inner());
+                    if f.as_ref().is_none_or(|(k, _)| j < *k) {
+                        *f = Some((j, why));
+                    }
+                    Sample::failed()
+                }
+            }
+        })
+    }
 }
 
 impl PartialEq for WheelsetContactTable {
     fn eq(&self, other: &Self) -> bool {
         self.first_shift_mm == other.first_shift_mm
             && self.step_mm == other.step_mm
-            && self.states == other.states
+            && self.states() == other.states()
+    }
+}
+
+impl std::fmt::Debug for WheelsetContactTable {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("WheelsetContactTable")
+            .field("first_shift_mm", &self.first_shift_mm)
+            .field("step_mm", &self.step_mm)
+            .field("samples", &self.len())
+            .field("solved", &self.solved_count())
+            .field("mirrored", &self.mirrored)
+            .finish()
+    }
+}
+
+/// A table as it is written and read: every sample solved.
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct TableData {
+    first_shift_mm: f64,
+    step_mm: f64,
+    states: Vec<WheelsetContactState>,
+}
+
+impl Serialize for WheelsetContactTable {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        TableData {
+            first_shift_mm: self.first_shift_mm,
+            step_mm: self.step_mm,
+            states: self.states(),
+        }
+        .serialize(serializer)
+    }
+}
+
+impl<'de> Deserialize<'de> for WheelsetContactTable {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        let d = TableData::deserialize(deserializer)?;
+        Self::from_samples(d.first_shift_mm, d.step_mm, d.states).map_err(serde::de::Error::custom)
     }
 }
 
@@ -116,17 +282,51 @@ impl WheelsetContactTable {
         step_mm: f64,
         states: Vec<WheelsetContactState>,
     ) -> Result<Self, TableError> {
-        if states.len() < 2 {
-            return Err(TableError::TooFewSamples(states.len()));
+        let n = states.len();
+        let known = states.into_iter().enumerate().collect();
+        Self::assemble(first_shift_mm, step_mm, n, None, known)
+    }
+
+    /// A table of `n` samples that `solver` solves when they are first read, with the
+    /// `known` ones (index, state) already solved.
+    pub(crate) fn lazy(
+        first_shift_mm: f64,
+        step_mm: f64,
+        n: usize,
+        solver: Box<dyn SampleSolver>,
+        known: Vec<(usize, WheelsetContactState)>,
+    ) -> Result<Self, TableError> {
+        Self::assemble(first_shift_mm, step_mm, n, Some(solver), known)
+    }
+
+    fn assemble(
+        first_shift_mm: f64,
+        step_mm: f64,
+        n: usize,
+        solver: Option<Box<dyn SampleSolver>>,
+        known: Vec<(usize, WheelsetContactState)>,
+    ) -> Result<Self, TableError> {
+        if n < 2 {
+            return Err(TableError::TooFewSamples(n));
         }
         if !(step_mm.is_finite() && step_mm > 0.0) {
             return Err(TableError::BadStep(step_mm));
         }
+        let cells: Box<[OnceLock<Sample>]> = (0..n).map(|_| OnceLock::new()).collect();
+        for (i, st) in known {
+            if let Some(c) = cells.get(i) {
+                let _ = c.set(Sample::of(&st));
+            }
+        }
         Ok(Self {
             first_shift_mm,
             step_mm,
-            states,
-            slopes: OnceLock::new(),
+            samples: Arc::new(Samples {
+                cells,
+                solver,
+                failure: Mutex::new(None),
+            }),
+            mirrored: false,
         })
     }
 
@@ -135,7 +335,52 @@ impl WheelsetContactTable {
     }
 
     pub fn last_shift_mm(&self) -> f64 {
-        self.first_shift_mm + self.step_mm * (self.states.len() - 1) as f64
+        self.first_shift_mm + self.step_mm * (self.len() - 1) as f64
+    }
+
+    pub fn step_mm(&self) -> f64 {
+        self.step_mm
+    }
+
+    /// Number of samples (solved or not).
+    pub fn len(&self) -> usize {
+        self.samples.cells.len()
+    }
+
+    /// Always false: a table has at least two samples.
+    pub fn is_empty(&self) -> bool {
+        false
+    }
+
+    /// How many samples have been solved so far (by any table sharing them).
+    pub fn solved_count(&self) -> usize {
+        self.samples
+            .cells
+            .iter()
+            .filter(|c| c.get().is_some())
+            .count()
+    }
+
+    /// Why the first sample that could not be solved failed (a wheel that no longer
+    /// lies over its rail at that shift), with its shift; None while all read samples
+    /// were solved.
+    pub fn failure(&self) -> Option<String> {
+        let f = self
+            .samples
+            .failure
+            .lock()
+            .unwrap_or_else(|e| e.into_inner());
+        f.as_ref().map(|(j, why)| {
+            let i = if self.mirrored {
+                self.len() - 1 - j
+            } else {
+                *j
+            };
+            format!(
+                "contact sample at shift {:.3} mm: {why}",
+                self.first_shift_mm + i as f64 * self.step_mm
+            )
+        })
     }
 
     /// The table of the same wheelset with its two wheels exchanged (the left wheel's
@@ -145,63 +390,56 @@ impl WheelsetContactTable {
     /// exchanged and the roll reversed (positions, angles and curvatures are in each
     /// wheel's and rail's own coordinates and do not change sign). `None` unless the
     /// shifts are symmetric about zero. The reversed vehicle runs on such tables: half the
-    /// builds.
+    /// builds, and the two share their solved samples.
     pub fn mirrored(&self) -> Option<Self> {
         let symmetric = (self.first_shift_mm + self.last_shift_mm()).abs() <= 1e-9 * self.step_mm;
         if !symmetric {
             return None;
         }
-        let states = self
-            .states
-            .iter()
-            .rev()
-            .map(|s| WheelsetContactState {
-                left: s.right,
-                right: s.left,
-                left_flange: s.right_flange,
-                right_flange: s.left_flange,
-                roll_rad: -s.roll_rad,
-                rise_mm: s.rise_mm,
-            })
-            .collect();
         Some(Self {
-            first_shift_mm: self.first_shift_mm,
-            step_mm: self.step_mm,
-            states,
-            slopes: OnceLock::new(),
+            mirrored: !self.mirrored,
+            ..self.clone()
         })
     }
 
-    pub fn step_mm(&self) -> f64 {
-        self.step_mm
+    /// Sample i, solved now if it has not been yet.
+    #[inline(always)]
+    pub(crate) fn sample(&self, i: usize) -> &Sample {
+        let j = if self.mirrored { self.len() - 1 - i } else { i };
+        match self.samples.cells[j].get() {
+            Some(s) => s,
+            None => self.samples.solve(j),
+        }
     }
 
-    /// The slopes of every interval and the trigonometry of every sample, made on the
-    /// first call: every section run of a wear step on this table reads the same ones.
-    pub(crate) fn slopes(&self) -> &SlopeTable {
-        self.slopes.get_or_init(|| SlopeTable::of(self))
+    /// 1 where this table reads its samples' sides exchanged.
+    #[inline(always)]
+    pub(crate) fn flip(&self) -> usize {
+        self.mirrored as usize
     }
 
-    pub fn states(&self) -> &[WheelsetContactState] {
-        &self.states
+    /// The state of sample i (solved now if need be).
+    pub fn state(&self, i: usize) -> WheelsetContactState {
+        self.sample(i).state_seen(self.flip())
+    }
+
+    /// The state of sample i if it has been solved (by any table sharing it).
+    pub fn solved_state(&self, i: usize) -> Option<WheelsetContactState> {
+        let j = if self.mirrored { self.len() - 1 - i } else { i };
+        let s = self.samples.cells.get(j)?.get()?;
+        Some(s.state_seen(self.flip()))
+    }
+
+    /// Every sample's state, solving those not solved yet.
+    pub fn states(&self) -> Vec<WheelsetContactState> {
+        (0..self.len()).map(|i| self.state(i)).collect()
     }
 
     /// The state at `shift_mm`, linearly interpolated between samples. Beyond the
     /// table's ends the contacts are held at the end sample and the flange gaps go on
-    /// closing (and opening) with the shift ([`Self::flange_gaps_at`]).
-    #[inline(always)]
+    /// closing (and opening) with the shift ([`TableAt::flange_gaps_mm`]).
     pub fn lookup(&self, shift_mm: f64) -> WheelsetContactState {
-        let p = self.point(shift_mm);
-        let mut s = self.interpolated(p, |s| *s, lerp_state);
-        [s.left_flange.gap_mm, s.right_flange.gap_mm] = self.flange_gaps_at(p);
-        s
-    }
-
-    /// Where `shift_mm` falls in the table, for the partial lookups below (the dynamics
-    /// needs the flange contacts only while a flange is engaged).
-    #[inline(always)]
-    pub fn point(&self, shift_mm: f64) -> TablePoint {
-        self.point_at(self.position(shift_mm), shift_mm)
+        self.at(shift_mm).state()
     }
 
     /// Where `shift_mm` lies on the table's grid, in sample steps from the first
@@ -211,115 +449,45 @@ impl WheelsetContactTable {
         (shift_mm - self.first_shift_mm) / self.step_mm
     }
 
-    /// [`Self::point`] from the shift's [`Self::position`] `u`, computed once for the
-    /// lookups that need it (the dynamics reads slopes at the same position).
+    /// What the dynamics reads of the table at `shift_mm`: the one or two samples
+    /// around it (solved now if need be) and where between them it lies.
     #[inline(always)]
-    pub fn point_at(&self, u: f64, shift_mm: f64) -> TablePoint {
-        let last = self.states.len() - 1;
+    pub fn at(&self, shift_mm: f64) -> TableAt<'_> {
+        let u = self.position(shift_mm);
+        let last = self.len() - 1;
+        let held = |k: usize, beyond_mm: f64| {
+            let s = self.sample(k);
+            TableAt::new(s, s, 0.0, beyond_mm, true, self.flip(), self.step_mm)
+        };
         if u.is_nan() {
-            return TablePoint::Held(0, 0.0);
+            return held(0, 0.0);
         }
         if u <= 0.0 {
-            return TablePoint::Held(0, shift_mm - self.first_shift_mm);
+            return held(0, shift_mm - self.first_shift_mm);
         }
         let k = u as usize;
         if k >= last {
-            return TablePoint::Held(last, shift_mm - self.last_shift_mm());
+            return held(last, shift_mm - self.last_shift_mm());
         }
-        TablePoint::Between(k, u - k as f64)
-    }
-
-    /// The left and right tread contacts at a point (as [`Self::lookup`] gives them).
-    #[inline(always)]
-    pub fn treads_at(&self, p: TablePoint) -> [WheelContact; 2] {
-        self.interpolated(
-            p,
-            |s| [s.left, s.right],
-            |a, b, t| [lerp_wheel(&a[0], &b[0], t), lerp_wheel(&a[1], &b[1], t)],
+        TableAt::new(
+            self.sample(k),
+            self.sample(k + 1),
+            u - k as f64,
+            0.0,
+            false,
+            self.flip(),
+            self.step_mm,
         )
     }
-
-    /// The left and right flange gaps at a point, mm. Beyond the table's ends a rigid
-    /// shift of δ further right closes the right gap and opens the left one by δ (the
-    /// roll is held there too): holding the gaps instead would hold the flange force
-    /// at its end value, and a worn flange whose contact lies past the end could not
-    /// stop the wheelset (it ran hundreds of mm off the track on a worn S1002 in an
-    /// R 300 m curve). A side without a flange candidate keeps its no-flange gap.
-    #[inline(always)]
-    pub fn flange_gaps_at(&self, p: TablePoint) -> [f64; 2] {
-        match p {
-            TablePoint::Held(k, beyond_mm) => {
-                let s = &self.states[k];
-                let go_on = |gap: f64, closing_mm: f64| {
-                    if gap >= NO_FLANGE_GAP_MM {
-                        gap
-                    } else {
-                        gap - closing_mm
-                    }
-                };
-                [
-                    go_on(s.left_flange.gap_mm, -beyond_mm),
-                    go_on(s.right_flange.gap_mm, beyond_mm),
-                ]
-            }
-            TablePoint::Between(k, t) => {
-                let (a, b) = (&self.states[k], &self.states[k + 1]);
-                [
-                    lerp(a.left_flange.gap_mm, b.left_flange.gap_mm, t),
-                    lerp(a.right_flange.gap_mm, b.right_flange.gap_mm, t),
-                ]
-            }
-        }
-    }
-
-    /// The flange contact of one side (0 left, 1 right) at a point.
-    #[inline(always)]
-    pub fn flange_at(&self, p: TablePoint, side: usize) -> WheelContact {
-        self.interpolated(
-            p,
-            |s| {
-                if side == 0 {
-                    s.left_flange.contact
-                } else {
-                    s.right_flange.contact
-                }
-            },
-            lerp_wheel,
-        )
-    }
-
-    /// The part `get` of the state at `p`: the sample where held, else `mix` of the two
-    /// neighbouring samples' parts.
-    #[inline(always)]
-    fn interpolated<T>(
-        &self,
-        p: TablePoint,
-        get: impl Fn(&WheelsetContactState) -> T,
-        mix: impl Fn(&T, &T, f64) -> T,
-    ) -> T {
-        match p {
-            TablePoint::Held(k, _) => get(&self.states[k]),
-            TablePoint::Between(k, t) => mix(&get(&self.states[k]), &get(&self.states[k + 1]), t),
-        }
-    }
-}
-
-/// A shift located in a table: held at sample k (at and beyond the ends; with how far
-/// beyond, mm, negative below the first sample, 0 for a NaN shift), or between samples
-/// k and k + 1 at fraction t.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum TablePoint {
-    Held(usize, f64),
-    Between(usize, f64),
 }
 
 #[inline(always)]
-fn lerp(a: f64, b: f64, t: f64) -> f64 {
+pub(crate) fn lerp(a: f64, b: f64, t: f64) -> f64 {
     a + (b - a) * t
 }
 
 #[inline(always)]
-fn lerp_wheel(a: &WheelContact, b: &WheelContact, t: f64) -> WheelContact {
+pub(crate) fn lerp_wheel(a: &WheelContact, b: &WheelContact, t: f64) -> WheelContact {
     WheelContact {
         wheel_y_mm: lerp(a.wheel_y_mm, b.wheel_y_mm, t),
         rail_y_mm: lerp(a.rail_y_mm, b.rail_y_mm, t),
@@ -346,7 +514,11 @@ fn lerp_flange(a: &FlangeContact, b: &FlangeContact, t: f64) -> FlangeContact {
 }
 
 #[inline(always)]
-fn lerp_state(a: &WheelsetContactState, b: &WheelsetContactState, t: f64) -> WheelsetContactState {
+pub(crate) fn lerp_state(
+    a: &WheelsetContactState,
+    b: &WheelsetContactState,
+    t: f64,
+) -> WheelsetContactState {
     WheelsetContactState {
         left: lerp_wheel(&a.left, &b.left, t),
         right: lerp_wheel(&a.right, &b.right, t),
@@ -395,24 +567,103 @@ mod tests {
     }
 
     #[test]
-    fn the_slopes_are_made_once_from_the_samples_and_are_not_part_of_the_value() {
+    fn the_slopes_are_the_intervals_differences_and_the_mirror_reads_them_reversed() {
         let t = three_samples();
-        let fresh = t.clone();
-        let slopes = t.slopes();
-        assert!(
-            std::ptr::eq(slopes, t.slopes()),
-            "made on the first call only"
-        );
         // Interval k holds (r_{k+1} − r_k)/step of both wheels.
-        assert_eq!(slopes.at(0.5).radius, [20.0, 10.0]);
-        assert_eq!(slopes.at(1.5).radius, [40.0, 20.0]);
-        assert_eq!(t, fresh, "a table with its slopes made equals one without");
+        assert_eq!(t.at(-0.5).slopes().radius, [20.0, 10.0]);
+        assert_eq!(t.at(0.5).slopes().radius, [40.0, 20.0]);
+        // Held beyond the ends: contacts constant.
+        assert_eq!(t.at(3.0).slopes().radius, [0.0, 0.0]);
         let json = serde_json::to_string(&t).unwrap();
         let back: WheelsetContactTable = serde_json::from_str(&json).unwrap();
         assert_eq!(back, t);
-        assert_eq!(back.slopes(), slopes, "made again from the same samples");
+        assert_eq!(back.at(0.5).slopes(), t.at(0.5).slopes());
         let mirror = t.mirrored().unwrap();
-        assert_eq!(mirror.slopes().at(0.5).radius, [-20.0, -40.0]);
+        assert_eq!(mirror.at(-0.5).slopes().radius, [-20.0, -40.0]);
+        assert_eq!(mirror.lookup(-0.25).left.rolling_radius_mm, 25.0);
+        assert_eq!(mirror.lookup(-0.25).right.rolling_radius_mm, 50.0);
+        assert_eq!(mirror.mirrored().unwrap(), t);
+    }
+
+    /// Solves sample i as radius 10 + i mm (twice on the left) and fails from index
+    /// `fail_from` on, counting its solves.
+    struct Fixture {
+        fail_from: usize,
+        solves: Arc<std::sync::atomic::AtomicUsize>,
+    }
+
+    impl SampleSolver for Fixture {
+        fn solve(&self, index: usize) -> Result<WheelsetContactState, String> {
+            self.solves
+                .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            if index >= self.fail_from {
+                return Err("the wheel does not lie over the rail".into());
+            }
+            let mut s = state_with_radius(10.0 + index as f64);
+            s.roll_rad = 1e-3 * index as f64;
+            Ok(s)
+        }
+    }
+
+    /// Eleven samples at −5 … 5 mm, none solved.
+    fn lazy_table(fail_from: usize) -> (WheelsetContactTable, Arc<std::sync::atomic::AtomicUsize>) {
+        let solves = Arc::new(std::sync::atomic::AtomicUsize::new(0));
+        let solver = Fixture {
+            fail_from,
+            solves: Arc::clone(&solves),
+        };
+        let t = WheelsetContactTable::lazy(-5.0, 1.0, 11, Box::new(solver), vec![]).unwrap();
+        (t, solves)
+    }
+
+    #[test]
+    fn samples_are_solved_once_when_first_read_and_the_mirror_shares_them() {
+        let (t, solves) = lazy_table(usize::MAX);
+        let n = |s: &std::sync::atomic::AtomicUsize| s.load(std::sync::atomic::Ordering::Relaxed);
+        assert_eq!((t.solved_count(), n(&solves)), (0, 0));
+        // 0.5 mm lies between samples 5 and 6 (radius 15 and 16 mm on the right).
+        assert_eq!(t.lookup(0.5).right.rolling_radius_mm, 15.5);
+        assert_eq!((t.solved_count(), n(&solves)), (2, 2));
+        assert_eq!(t.lookup(0.75).right.rolling_radius_mm, 15.75);
+        assert_eq!(n(&solves), 2, "read again, not solved again");
+        // The mirror at −0.5 mm is the table at +0.5 mm seen from the other side.
+        let mirror = t.mirrored().unwrap();
+        let m = mirror.lookup(-0.5);
+        assert_eq!(m.left.rolling_radius_mm, 15.5);
+        assert_eq!(m.right.rolling_radius_mm, 31.0);
+        assert_eq!(m.roll_rad, -5.5e-3);
+        assert_eq!(n(&solves), 2, "the mirror reads the same samples");
+        let clone = t.clone();
+        clone.lookup(-4.5);
+        assert_eq!(
+            (t.solved_count(), n(&solves)),
+            (4, 4),
+            "clones share them too"
+        );
+        assert_eq!(t.states().len(), 11);
+        assert_eq!(n(&solves), 11);
+        assert_eq!(t.failure(), None);
+    }
+
+    #[test]
+    fn a_sample_that_cannot_be_solved_reads_as_nan_and_the_table_says_where() {
+        let (t, _) = lazy_table(8);
+        assert!(t.lookup(1.5).right.rolling_radius_mm.is_finite());
+        assert_eq!(t.failure(), None);
+        // Samples 8 and 9 (3 and 4 mm) fail; the lower index is the one reported.
+        assert!(t.lookup(3.5).right.rolling_radius_mm.is_nan());
+        let why = t.failure().unwrap();
+        assert!(
+            why.contains("shift 3.000 mm") && why.contains("does not lie over the rail"),
+            "{why}"
+        );
+        assert!(
+            t.lookup(2.5).right.rolling_radius_mm.is_nan(),
+            "sample 8 is read again"
+        );
+        // The mirror names its own shift for the same sample.
+        let why = t.mirrored().unwrap().failure().unwrap();
+        assert!(why.contains("shift -3.000 mm"), "{why}");
     }
 
     #[test]

@@ -14,7 +14,7 @@ use serde::{Deserialize, Serialize};
 
 use super::MileageError;
 use super::run::{LoadKey, SectionWearModel};
-use crate::contact::geometry::{ContactSettings, TableSettings, TrackGeometry, build_table};
+use crate::contact::geometry::{ContactSettings, TableSettings, TrackGeometry, build_table_after};
 use crate::contact::hertz::Material;
 use crate::contact::table::WheelsetContactTable;
 use crate::profile::Profile;
@@ -134,6 +134,10 @@ pub struct DynamicsWearModel {
     /// Indices into `tables` in running order for the forward and reversed vehicle.
     forward: Option<[usize; 4]>,
     reversed: Option<[usize; 4]>,
+    /// The tables the (left, right) vehicle wheels ran on with the profiles before the
+    /// current ones (the last profiles that had tables): where the new tables' sample
+    /// solves start (`build_table_after`).
+    previous: Vec<((usize, usize), WheelsetContactTable)>,
     seeds: BTreeMap<(SectionKind, Orientation), u64>,
     default_seed: u64,
     ends: BTreeMap<(SectionKind, Orientation), Continuation>,
@@ -175,6 +179,7 @@ impl DynamicsWearModel {
             tables: Vec::new(),
             forward: None,
             reversed: None,
+            previous: Vec::new(),
             seeds,
             default_seed,
             ends: BTreeMap::new(),
@@ -308,10 +313,7 @@ impl DynamicsWearModel {
     /// equal, and mirroring the table of (a, b) for (b, a) (`WheelsetContactTable::
     /// mirrored`: equal to 1e-4 in every quantity, half the builds).
     fn build_tables(&mut self, orientations: &[Orientation]) -> Result<(), MileageError> {
-        let pair = |orientation: Orientation, w: usize| match orientation {
-            Orientation::Forward => (2 * w, 2 * w + 1),
-            Orientation::Reversed => (2 * (3 - w) + 1, 2 * (3 - w)),
-        };
+        let pair = wheel_pair;
         let same = |ab, lr| same_profiles(&self.wheels, ab, lr);
         let mut missing: Vec<(usize, usize)> = Vec::new();
         let mut wanted: Vec<Orientation> = Vec::new();
@@ -347,13 +349,15 @@ impl DynamicsWearModel {
             return Ok(());
         }
         let build = |&(l, r): &(usize, usize)| {
-            build_table(
+            let previous = self.previous.iter().find(|(k, _)| *k == (l, r));
+            build_table_after(
                 &self.wheels[l],
                 &self.wheels[r],
                 &self.rail,
                 &self.settings.track_geometry,
                 &self.settings.material,
                 &self.settings.table,
+                previous.map(|(_, t)| t),
             )
             .map_err(|e| MileageError::Model(format!("contact table: {e}")))
         };
@@ -417,6 +421,16 @@ impl DynamicsWearModel {
     }
 }
 
+/// The (left, right) vehicle wheels of running wheelset `w`: forward w = vehicle wheels
+/// (2w, 2w+1); the reversed running wheelset w is the vehicle's wheelset 3 − w with its
+/// wheels swapped.
+fn wheel_pair(orientation: Orientation, w: usize) -> (usize, usize) {
+    match orientation {
+        Orientation::Forward => (2 * w, 2 * w + 1),
+        Orientation::Reversed => (2 * (3 - w) + 1, 2 * (3 - w)),
+    }
+}
+
 /// Whether the (left, right) wheels `ab` have the same profiles as `lr`: then they share
 /// one contact table.
 fn same_profiles(wheels: &[Profile], ab: (usize, usize), lr: (usize, usize)) -> bool {
@@ -434,6 +448,19 @@ impl SectionWearModel for DynamicsWearModel {
         self.grid = Some(ProfileGrid::of(&wheels[0]));
         // Contact tables (~5 ms each) wait for the first load that is really computed.
         self.wheels = wheels.to_vec();
+        // The step's runs are done: which samples of its tables were solved is settled.
+        let mut used = Vec::new();
+        for (o, ix) in [
+            (Orientation::Forward, self.forward),
+            (Orientation::Reversed, self.reversed),
+        ] {
+            for (w, &k) in ix.iter().flatten().enumerate() {
+                used.push((wheel_pair(o, w), self.tables[k].1.clone()));
+            }
+        }
+        if !used.is_empty() {
+            self.previous = used;
+        }
         self.tables.clear();
         self.forward = None;
         self.reversed = None;

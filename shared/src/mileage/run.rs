@@ -5,7 +5,8 @@
 //! One step, in order (the pipeline of `../shared/DESIGN.md`):
 //! 1. lengths l_j of the step per section kind and direction;
 //! 2. wear loads w_ij of every kind with the current profiles (computed, or reused
-//!    while the profiles have moved by less than `reuse_tolerance_mm` since);
+//!    while the profiles are expected to have moved by less than `reuse_tolerance_mm`
+//!    since);
 //! 3. W_i = Σ_j w_ij l_j per wheel (eq 8);
 //! 4. Δr_i = W_i/(ρ·2π·r_i·Δy) (eq 9), smoothed (section 2.4), worn profile (eq 10);
 //! 5. Sh, Sd, qR, hollow of every wheel; μ_k where a condition is crossed.
@@ -70,17 +71,21 @@ pub struct MileageSettings {
     /// Measuring-circle radius r0 of the new wheel, mm (default 460, physics.md §2);
     /// element radius r_i = r0 + z_i (eq 9).
     pub nominal_radius_mm: f64,
-    /// A section kind's wear loads are reused while no wheel's profile has moved by more
-    /// than this (along the profile normal) since they were computed, mm (default 0.1,
-    /// the published value: loops hold the wear distribution fixed over ~0.1 mm of wear
+    /// A section kind's wear loads are reused while the profiles, moving at the rate they
+    /// moved between the kind's load before and these, have moved by less than this
+    /// (along the profile normal) since they were computed, mm (default 0.1, the
+    /// published value: loops hold the wear distribution fixed over ~0.1 mm of wear
     /// depth, Jendel, Wear 253 (2002) 89–99; physics.md §8). 0 recomputes every step,
-    /// the naive loop. Measured against it with the conformal cut and the 4 mm
-    /// smoothing spline: on the built-in regional line six pairs differ by +0.26 ±
-    /// 0.73 % (mean ± standard error, single pairs −2.8 … +2.3 %) with half the section
-    /// runs and half the time; on an R 400 m line 24 pairs by −0.50 ± 0.18 %; on the
-    /// paper study's realizations (seeds 1–8) by −0.05 ± 2.4 % (single ones −13 … +8 %,
-    /// as much as a 3 % change of the step moves them) with a tenth fewer runs, since
-    /// its 20× wear moves the profiles past 0.1 mm in most steps. Tests:
+    /// the naive loop. The rate before, not the move since: the move since is this
+    /// load's own wear, so with 25 m samples a load on the low side of its scatter was
+    /// held longer than one on the high side, which lengthened μ on an R 400 m line in
+    /// 200 km steps by +2.0 ± 0.4 % (24 pairs, model revision 8; +2.5 % even at 0.05 mm,
+    /// where 2 % of the loads were held); with the rate before −0.4 ± 0.5 % (model
+    /// revision 9, 2026-12-21, with the built-in line's four pairs). Measured earlier
+    /// (fresh runs, model revision 2): on the built-in regional line six pairs +0.26 ±
+    /// 0.73 % (mean ± standard error) with half the section runs and half the time; on
+    /// the paper study's realizations (seeds 1–8) −0.05 ± 2.4 % with a tenth fewer
+    /// runs, since its 20× wear moves the profiles past 0.1 mm in most steps. Tests:
     /// `reusing_wear_loads_on_the_built_in_line_moves_the_mileage_by_less_than_2_percent`
     /// and its R 400 m sibling. Earlier builds defaulted to 0.02 mm (with
     /// pure Hertz ellipses the 0.1 mm lag had shortened one run by 54 %). Scenarios set
@@ -370,6 +375,35 @@ pub type LoadKey = (SectionKind, Orientation);
 struct CachedLoad {
     loads: WheelWearLoads,
     z_mm: Vec<Vec<f64>>,
+    /// Distance run when the load was computed, km.
+    at_km: f64,
+    /// How fast the profiles moved (mm per km, [`max_moved_mm`]) between the kind's
+    /// load before this one and this one; None for a kind's first load.
+    earlier_rate_mm_per_km: Option<f64>,
+}
+
+impl CachedLoad {
+    /// Whether the load was computed on exactly these profiles (the error control's end
+    /// loads are the next update's start loads; a wheel that does not wear).
+    fn computed_on(&self, profiles: &[Profile]) -> bool {
+        profiles.len() == self.z_mm.len()
+            && profiles
+                .iter()
+                .zip(&self.z_mm)
+                .all(|(p, z)| p.z_mm() == z.as_slice())
+    }
+
+    /// Whether the load may stand for the profiles at `now_km`: the profiles are
+    /// expected to have moved by no more than `reuse_mm` since it was computed, at the
+    /// rate they moved before it. Not the move since, which this load's own wear
+    /// drives: a load sampled on the low side of its scatter would then move the
+    /// profiles less, be held longer and lengthen the mileage (+2.5 % on an R 400 m
+    /// line, 24 pairs, with 25 m samples, even where only 2 % of the loads were held).
+    fn holds_at(&self, now_km: f64, reuse_mm: f64) -> bool {
+        // (Not for a kind's first load, which no independent rate judges.)
+        self.earlier_rate_mm_per_km
+            .is_some_and(|rate| rate * (now_km - self.at_km) <= reuse_mm)
+    }
 }
 
 /// The largest normal displacement of any wheel's profile between `then` and now, mm:
@@ -471,7 +505,10 @@ pub fn wear_to_exhaustion(
     } else {
         settings.reuse_tolerance_mm
     };
-    let floor = settings.early_stop_at_mean_rate;
+    let policy = LoadPolicy {
+        reuse_mm,
+        mean_rate_floor: settings.early_stop_at_mean_rate,
+    };
     // Length of the next error-controlled update, km.
     let mut update_km = settings.step_km;
     while !done(&tracker, settings) {
@@ -498,8 +535,9 @@ pub fn wear_to_exhaustion(
             } else {
                 rest
             };
-            let (mut step, fresh) =
-                loads_of(model, &cache, &run, &current, share, reuse_mm, floor)?;
+            // Distance run at the update's start, km.
+            let at_km = step_start_km + worn_share * settings.step_km;
+            let (mut step, fresh) = loads_of(model, &cache, &run, &current, share, at_km, policy)?;
             totals.computed += fresh.len();
             totals.reused += run.iter().filter(|t| t.metres > 0.0).count() - fresh.len();
             cache.extend(fresh);
@@ -529,8 +567,8 @@ pub fn wear_to_exhaustion(
                     &run,
                     &update.profiles,
                     share,
-                    reuse_mm,
-                    floor,
+                    at_km + share * settings.step_km,
+                    policy,
                 )?;
                 totals.computed += end_loads.len();
                 let err = 0.5 * depth_difference_mm(&current, &step, &end, settings);
@@ -782,19 +820,32 @@ fn smooth_step(
     Ok(u)
 }
 
-/// The wear of `share` of a step's lengths `run` with the loads of `profiles`: cached
-/// loads where no wheel has moved more than the reuse tolerance since they were
-/// computed, the model's otherwise. Returns the newly computed loads for the caller to
-/// cache.
+/// Which loads [`loads_of`] reuses, and the early stop's floor of the ones it computes.
+#[derive(Clone, Copy)]
+struct LoadPolicy {
+    /// [`CachedLoad::holds_at`]'s tolerance, mm; 0: none.
+    reuse_mm: f64,
+    /// Stop early against the step's mean rate (`early_stop_at_mean_rate`).
+    mean_rate_floor: bool,
+}
+
+/// The wear of `share` of a step's lengths `run`, starting `at_km`, with the loads of
+/// `profiles`: cached loads where they hold there ([`CachedLoad::holds_at`]), the
+/// model's otherwise. Returns the newly computed loads for the caller to cache, each
+/// with the rate the profiles moved at since the kind's load before.
 fn loads_of(
     model: &mut dyn SectionWearModel,
     cache: &BTreeMap<LoadKey, CachedLoad>,
     run: &[TravelLength],
     profiles: &[Profile],
     share: f64,
-    reuse_mm: f64,
-    mean_rate_floor: bool,
+    at_km: f64,
+    policy: LoadPolicy,
 ) -> Result<(StepWear, Vec<(LoadKey, CachedLoad)>), MileageError> {
+    let LoadPolicy {
+        reuse_mm,
+        mean_rate_floor,
+    } = policy;
     let Some(first) = profiles.first() else {
         return Err(MileageError::NoWheels);
     };
@@ -804,7 +855,11 @@ fn loads_of(
     for t in run.iter().filter(|t| t.metres > 0.0) {
         let key = (t.kind, t.orientation);
         let source = match cache.get(&key) {
-            Some(c) if max_moved_mm(profiles, &c.z_mm) <= reuse_mm => Ok(&c.loads),
+            Some(c)
+                if c.computed_on(profiles) || (reuse_mm > 0.0 && c.holds_at(at_km, reuse_mm)) =>
+            {
+                Ok(&c.loads)
+            }
             _ => Err(wanted.iter().position(|k| *k == key).unwrap_or_else(|| {
                 wanted.push(key);
                 wanted.len() - 1
@@ -845,11 +900,17 @@ fn loads_of(
         .into_iter()
         .zip(computed)
         .map(|(key, loads)| {
+            let earlier_rate_mm_per_km = cache
+                .get(&key)
+                .filter(|c| at_km > c.at_km)
+                .map(|c| max_moved_mm(profiles, &c.z_mm) / (at_km - c.at_km));
             (
                 key,
                 CachedLoad {
                     loads,
                     z_mm: z_mm.clone(),
+                    at_km,
+                    earlier_rate_mm_per_km,
                 },
             )
         })

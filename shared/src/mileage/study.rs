@@ -469,24 +469,31 @@ mod tests {
     fn halving_the_step_moves_the_mileage_by_less_than_3_percent() {
         // The curvy line at the default coefficients, naive loop in all runs (load reuse
         // perturbs μ on its own, see the reuse test), so only ΔS differs. Each step
-        // length is the mean of three neighbours ±1/30 apart, which averages the scatter
-        // of single runs without moving the step length the test is about: with the
-        // 2 mm spline of earlier builds a ±3 % change of ΔS moved one run by up to ±8 %
-        // and halving it lengthened the mean by 6–9 % (seed 3: 50 026 → 54 437 km); with
-        // the 4 mm default (measured 2026-12-17, seed 3) 84 389 / 84 379 / 82 385 km
-        // against 84 634 / 84 443 / 85 932 km, +1.5 %. ~50 s on 2 cores.
+        // length is the mean over seeds 1–4 and three neighbours ±1/30 apart, which
+        // averages the scatter of single runs without moving the step length the test
+        // is about: with the 2 mm spline of earlier builds a ±3 % change of ΔS moved one
+        // run by up to ±8 % and halving it lengthened the mean by 6–9 % (seed 3: 50 026
+        // → 54 437 km); with the 4 mm default (measured 2026-12-17, seed 3 alone) +1.5 %.
+        // Seed 3 alone scatters too much for the bound: its three-run means moved by
+        // +2.6 % (revision 8's tables) to +4.2 % under changes of the table solves that
+        // change no physics (single runs ±2 %); the twelve-run means moved by −0.02 %
+        // (revision 8's tables) and −0.29 % (revision 9; 85 712 against 85 964 km, the
+        // runs' standard deviation 1 300–1 900 km; 2026-12-21). ~20 s on 2 cores.
         let mut base = Study::default();
         base.mileage.reuse_tolerance_mm = 0.0;
         let s = base.vehicle_stiffness_mn_per_m();
+        let cases: Vec<(f64, u64)> = (1..=4)
+            .flat_map(|seed| [29.0 / 30.0, 1.0, 31.0 / 30.0].map(|f| (f, seed)))
+            .collect();
         let mean_at = |step_km: f64| {
-            let runs = on_all_cores(&[29.0 / 30.0, 1.0, 31.0 / 30.0], |f| {
+            let runs = on_all_cores(&cases, |&(f, seed)| {
                 let mut st = base.clone();
                 st.mileage.step_km = f * step_km;
-                let r = mileage(&st, &curvy(), s);
+                let r = st.run_line(&curvy(), s, seed).unwrap().0;
                 assert!(r.steps.len() >= 10, "{} steps", r.steps.len());
                 r.mileage_km.unwrap()
             });
-            (runs.iter().sum::<f64>() / 3.0, runs)
+            (runs.iter().sum::<f64>() / runs.len() as f64, runs)
         };
         let ((ma, ra), (mb, rb)) = (mean_at(1500.0), mean_at(750.0));
         assert!(
@@ -685,16 +692,20 @@ mod tests {
 
     #[test]
     fn reusing_wear_loads_on_a_tight_curve_moves_the_mileage_by_less_than_2_percent() {
-        // A line of one R 400 m curve (two loads per step: both hands) in steps of 200
-        // km, which move the flanks ~0.05 mm each at the default coefficients, so loads
-        // are held over two steps: the flanging regime where a lag would show. With
-        // the 4 mm spline (measured 2026-12-17, 24 pairs: seeds 1–8 × 190 / 200 / 210
-        // km) mean −0.50 %, standard error 0.18 %, single pairs −1.9 … +2.0 %, 4 230
-        // section runs instead of 8 282; with the 2 mm spline of earlier builds single
-        // pairs scattered by ±15 % (mean +0.45 ± 1.37 %). ~2 min on 2 cores.
+        // A line of one R 400 m curve (two loads per step: both hands) in steps of 190,
+        // 200 and 210 km, which move the flanks ~0.05 mm each at the default
+        // coefficients, so loads are held over two steps: the flanging regime where a
+        // lag would show. 24 pairs (seeds 1–8 × the three steps; 8 pairs of 200 km
+        // alone scatter by ±0.7 %). Measured 2026-12-21: holding a load while the move
+        // since it stayed under 0.1 mm lengthened μ by +1.97 ± 0.44 % (model revision 8)
+        // and +2.80 ± 0.40 % (revision 9's tables): with 25 m samples the move is the
+        // load's own sampling error, so low loads were held longer; judged by the rate
+        // before it (revision 9) −0.35 ± 0.48 % (these pairs with the built-in line's
+        // four). With fresh runs (2026-12-17) −0.50 ± 0.18 %. ~40 s on 2 cores.
         let line = [curve(1000.0, 400.0, CurveDirection::Right)];
-        let cases: Vec<(&[Section], f64, u64)> =
-            (1..=8).map(|seed| (line.as_slice(), 200.0, seed)).collect();
+        let cases: Vec<(&[Section], f64, u64)> = (1..=8)
+            .flat_map(|seed| [190.0, 200.0, 210.0].map(|km| (line.as_slice(), km, seed)))
+            .collect();
         assert_reuse_keeps_the_mileage(&reuse_pairs(&cases), 0.25);
     }
 

@@ -275,7 +275,10 @@ fn reuse_label(sweep: &crate::scenario::SweepSpec) -> String {
     } else if sweep.update_tolerance_mm > 0.0 || sweep.max_update_depth_mm > 0.0 {
         "never: every update computes its loads on its own profiles".into()
     } else {
-        format!("while no profile has moved more than {tol} mm since they were computed")
+        format!(
+            "while the profiles have moved less than {tol} mm since they were computed, \
+             at the rate they moved before"
+        )
     }
 }
 

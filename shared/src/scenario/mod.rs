@@ -96,8 +96,10 @@ fn rejected(key: String, e: &dyn std::fmt::Display) -> Invalid {
 /// 7 the contact tables' faster searches (the flange clearance's minimum by its slope,
 /// one Newton step on the gauge side, splines evaluated with 1/h: tables equal to
 /// ~1e-8 mm, realizations that diverge from there); 8 the load updates sampling 25 m
-/// each.
-pub const MODEL_REVISION: u32 = 8;
+/// each; 9 the contact tables whose samples are solved when first read, each ending on
+/// the lowest contact at its roll, and the load reuse judged by the rate the profiles
+/// moved at before the load (not by the move its own wear drives).
+pub const MODEL_REVISION: u32 = 9;
 
 fn is_default_smoothing(s: &SmoothingSettings) -> bool {
     *s == SmoothingSettings::default()

@@ -64,10 +64,11 @@ pub struct SweepSpec {
     /// 0 (default, the paper): off.
     #[serde(default, skip_serializing_if = "is_zero")]
     pub update_tolerance_mm: f64,
-    /// A section kind's wear loads are reused in later steps while no wheel profile has
-    /// moved by more than this since they were computed, mm along the profile normal
-    /// (default 0.1 mm, see `MileageSettings::reuse_tolerance_mm`; 0: every step
-    /// computes every load, the naive loop).
+    /// A section kind's wear loads are reused in later steps while the wheel profiles,
+    /// moving at the rate they moved before the loads were computed, have moved by less
+    /// than this since, mm along the profile normal (default 0.1 mm, see
+    /// `MileageSettings::reuse_tolerance_mm`; 0: every step computes every load, the
+    /// naive loop).
     #[serde(
         default = "default_reuse_tolerance_mm",
         skip_serializing_if = "is_default_reuse_tolerance"

@@ -71,7 +71,6 @@
 
 use crate::contact::creep::{CreepInput, creep_forces};
 use crate::contact::kalker::KalkerCoefficients;
-use crate::contact::slopes::SlopeTable;
 use crate::contact::table::{WheelContact, WheelsetContactTable};
 use crate::track::irregularity::Irregularity;
 use crate::track::section::{CurveDirection, Section};
@@ -268,8 +267,6 @@ pub struct VehicleModel<'a> {
     lateral_accel_m_per_s2: f64,
     torque_nm: [f64; 4],
     veh: VehicleParams,
-    /// Interval slopes of each wheelset's table (made once per table).
-    slopes: [&'a SlopeTable; 4],
     // Scratch of one step.
     force: [f64; N_DOF],
     k_blk: [[f64; BLOCK * BLOCK]; 2],
@@ -459,9 +456,7 @@ impl<'a> VehicleModel<'a> {
         } else {
             (q0, q0)
         };
-        let slopes = tables.map(|t| t.slopes());
         let mut model = Self {
-            slopes,
             tables,
             irregularity,
             track: *track,
@@ -826,14 +821,12 @@ impl<'a> VehicleModel<'a> {
         let um = 0.5 * (u[0] + u[1]);
         let shift_m = st.q[iy] - um;
         let shift_mm = shift_m * 1e3;
-        let table = self.tables[w];
-        // One position on the grid for the table and its slopes (the slope table was
-        // made from this table: the same first shift and step).
-        let pos = table.position(shift_mm);
-        let point = table.point_at(pos, shift_mm);
-        let treads = table.treads_at(point);
-        let gaps_mm = table.flange_gaps_at(point);
-        let slopes = self.slopes[w].at(pos);
+        // The one or two samples around the shift (solved now where first read) give the
+        // contacts, the interval's slopes and the tread trigonometry.
+        let at = self.tables[w].at(shift_mm);
+        let treads = at.treads();
+        let gaps_mm = at.flange_gaps_mm();
+        let slopes = at.slopes();
         out.shift_m[w] = shift_m;
         out.yaw_rad[w] = st.q[ipsi];
         let psi = st.q[ipsi];
@@ -889,7 +882,7 @@ impl<'a> VehicleModel<'a> {
                 // Friction and wear follow the compressive part of the force.
                 let f_lat = f_lat.max(0.0);
                 if f_lat > 0.0 {
-                    let fc = table.flange_at(point, side);
+                    let fc = at.flange(side);
                     let delta_f = fc.contact_angle_rad.abs().max(0.1);
                     let normal = f_lat / delta_f.sin();
                     flange_vertical_n = normal * delta_f.cos();
@@ -939,10 +932,9 @@ impl<'a> VehicleModel<'a> {
         }
         // The tread patch geometry of both wheels side by side: two independent chains of
         // trigonometry, division and cube root that the processor overlaps.
-        let trig = self.slopes[w];
         let (sd2, cd2) = (
-            trig.tread_sin_cos(pos, 0, treads[0].contact_angle_rad),
-            trig.tread_sin_cos(pos, 1, treads[1].contact_angle_rad),
+            at.tread_sin_cos(0, treads[0].contact_angle_rad),
+            at.tread_sin_cos(1, treads[1].contact_angle_rad),
         );
         let sin_cos = [sd2, cd2];
         let normals = [q_treads[0] / sin_cos[0].1, q_treads[1] / sin_cos[1].1];
@@ -1688,12 +1680,12 @@ mod tests {
             &Default::default(),
         )
         .unwrap();
-        let trig = table.slopes();
         let mut shift = table.first_shift_mm() - 1.0;
         while shift < table.last_shift_mm() + 1.0 {
-            let st = table.lookup(shift);
+            let at = table.at(shift);
+            let st = at.state();
             for (side, c) in [st.left, st.right].iter().enumerate() {
-                let (s, c2) = trig.tread_sin_cos(table.position(shift), side, c.contact_angle_rad);
+                let (s, c2) = at.tread_sin_cos(side, c.contact_angle_rad);
                 let (s0, c0) = c.contact_angle_rad.sin_cos();
                 assert!(
                     (s - s0).abs() < 1e-15 && (c2 - c0).abs() < 1e-15,

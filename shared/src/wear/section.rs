@@ -259,6 +259,9 @@ pub enum SectionError {
     NegativeSetting { field: &'static str, value: f64 },
     #[error("profile grid must have n > 0 and dy_mm > 0, got n = {n}, dy_mm = {dy_mm}")]
     BadGrid { n: usize, dy_mm: f64 },
+    /// A contact table's sample that the run read could not be solved.
+    #[error("contact table: {0}")]
+    Contact(String),
 }
 
 /// Runs one section and returns its wear load with the end state. `start` continues
@@ -334,7 +337,7 @@ fn run_on_stretch(
     )?;
     let mut model = model_of(input, &irr, settings)?;
     // In the fastest clone the processor executes ([`crate::cpu`]).
-    crate::cpu::fastest(
+    let run = crate::cpu::fastest(
         #[inline(always)]
         || {
             if settings.energy_ledger {
@@ -343,7 +346,13 @@ fn run_on_stretch(
                 integrate::<false>(&mut model, start, input, settings, s_start_m, transient_m)
             }
         },
-    )
+    );
+    // A sample that could not be solved reads as NaN, so a run that read one has
+    // diverged; its table says why (a run that did not read it keeps its result).
+    run.map_err(|e| match input.tables.iter().find_map(|t| t.failure()) {
+        Some(why) => SectionError::Contact(why),
+        None => e,
+    })
 }
 
 fn model_of<'a>(
@@ -1159,6 +1168,70 @@ mod tests {
                 sec.radius_m
             );
         }
+    }
+
+    /// The samples of a real table inside ±`reach_mm` of the centre; beyond, the
+    /// wheel does not lie over its rail.
+    struct Reaching {
+        table: WheelsetContactTable,
+        reach_mm: f64,
+    }
+
+    impl crate::contact::table::SampleSolver for Reaching {
+        fn solve(
+            &self,
+            index: usize,
+        ) -> Result<crate::contact::table::WheelsetContactState, String> {
+            let shift = self.table.first_shift_mm() + index as f64 * self.table.step_mm();
+            if shift.abs() > self.reach_mm {
+                return Err(format!("no contact at {shift} mm"));
+            }
+            Ok(self.table.state(index))
+        }
+    }
+
+    #[test]
+    fn a_run_that_reads_a_sample_that_cannot_be_solved_fails_naming_it() {
+        let full = table();
+        let reaching = |reach_mm: f64| {
+            WheelsetContactTable::lazy(
+                full.first_shift_mm(),
+                full.step_mm(),
+                full.len(),
+                Box::new(Reaching {
+                    table: full.clone(),
+                    reach_mm,
+                }),
+                vec![],
+            )
+            .unwrap()
+        };
+        // R 300 m at 80 km/h flanges: the leading wheelset runs out past 3 mm.
+        let section = curve(Some(300.0), 80.0, 50.0);
+        let vehicle = VehicleParams::default();
+        let settings = fixed_distance(20.0);
+        let short = reaching(3.0);
+        let err =
+            run_section(&input_of(&section, &short, &vehicle, 1), &settings, None).unwrap_err();
+        let SectionError::Contact(why) = &err else {
+            panic!("{err}");
+        };
+        // The outer (left) wheel of the right-hand curve: negative shifts.
+        assert!(
+            why.starts_with("contact sample at shift -") && why.contains("no contact at -"),
+            "{why}"
+        );
+        assert!(err.to_string().starts_with("contact table: "), "{err}");
+        // With every sample it reads within reach the run is the full table's.
+        let wide = reaching(100.0);
+        let a = run_section(&input_of(&section, &wide, &vehicle, 1), &settings, None).unwrap();
+        let b = run_section(&input_of(&section, &full, &vehicle, 1), &settings, None).unwrap();
+        assert_eq!(a.load, b.load);
+        assert!(
+            wide.solved_count() < wide.len() * 3 / 4,
+            "{} read",
+            wide.solved_count()
+        );
     }
 
     #[test]
