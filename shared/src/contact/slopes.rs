@@ -20,37 +20,16 @@ pub(crate) struct TableSlopes {
 /// samples' sides for a mirrored table).
 #[derive(Clone, Copy)]
 pub struct TableAt<'t> {
-    a: &'t Sample,
-    b: &'t Sample,
-    t: f64,
-    beyond_mm: f64,
-    held: bool,
-    flip: usize,
-    step_mm: f64,
+    pub(super) a: &'t Sample,
+    pub(super) b: &'t Sample,
+    pub(super) t: f64,
+    pub(super) beyond_mm: f64,
+    pub(super) held: bool,
+    pub(super) flip: usize,
+    pub(super) step_mm: f64,
 }
 
-impl<'t> TableAt<'t> {
-    #[inline(always)]
-    pub(crate) fn new(
-        a: &'t Sample,
-        b: &'t Sample,
-        t: f64,
-        beyond_mm: f64,
-        held: bool,
-        flip: usize,
-        step_mm: f64,
-    ) -> Self {
-        Self {
-            a,
-            b,
-            t,
-            beyond_mm,
-            held,
-            flip,
-            step_mm,
-        }
-    }
-
+impl TableAt<'_> {
     /// The tread contact of one side (0 left, 1 right).
     #[inline(always)]
     pub fn tread(&self, side: usize) -> WheelContact {

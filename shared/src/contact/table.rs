@@ -457,7 +457,15 @@ impl WheelsetContactTable {
         let last = self.len() - 1;
         let held = |k: usize, beyond_mm: f64| {
             let s = self.sample(k);
-            TableAt::new(s, s, 0.0, beyond_mm, true, self.flip(), self.step_mm)
+            TableAt {
+                a: s,
+                b: s,
+                t: 0.0,
+                beyond_mm,
+                held: true,
+                flip: self.flip(),
+                step_mm: self.step_mm,
+            }
         };
         if u.is_nan() {
             return held(0, 0.0);
@@ -469,15 +477,15 @@ impl WheelsetContactTable {
         if k >= last {
             return held(last, shift_mm - self.last_shift_mm());
         }
-        TableAt::new(
-            self.sample(k),
-            self.sample(k + 1),
-            u - k as f64,
-            0.0,
-            false,
-            self.flip(),
-            self.step_mm,
-        )
+        TableAt {
+            a: self.sample(k),
+            b: self.sample(k + 1),
+            t: u - k as f64,
+            beyond_mm: 0.0,
+            held: false,
+            flip: self.flip(),
+            step_mm: self.step_mm,
+        }
     }
 }
 
