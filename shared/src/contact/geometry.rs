@@ -37,6 +37,7 @@
 //! use zero yaw.
 
 use serde::{Deserialize, Serialize};
+use std::sync::Arc;
 
 use super::hertz::{Material, hertz_ellipse};
 use super::kalker::creep_coefficients;
@@ -338,8 +339,66 @@ pub fn build_table_after(
     settings: &TableSettings,
     previous: Option<&WheelsetContactTable>,
 ) -> Result<WheelsetContactTable, GeometryError> {
-    check_inputs(left_wheel, right_wheel, rail, track, settings)?;
-    let solver = Solver::new(left_wheel, right_wheel, rail, track, material, settings)?;
+    let rails = TrackRails::new(rail, track, settings)?;
+    build_table_on(
+        &rails,
+        left_wheel,
+        right_wheel,
+        material,
+        settings,
+        previous,
+    )
+}
+
+/// The rails of a track as its contact tables see them: the rail profile resampled as
+/// height over track coordinates (placed and inclined), which depends on neither the
+/// wheels nor the wear. Made once for a realization and shared by all its tables
+/// ([`build_table_on`]); resampling it for every table was ≈ 3 % of a realization.
+pub struct TrackRails {
+    rail: Profile,
+    track: TrackGeometry,
+    grid_mm: f64,
+    placed: TrackRail,
+}
+
+impl TrackRails {
+    /// `rail` (the right rail; the left is its mirror) placed on `track`, resampled on
+    /// `settings.rail_grid_mm`.
+    pub fn new(
+        rail: &Profile,
+        track: &TrackGeometry,
+        settings: &TableSettings,
+    ) -> Result<Arc<Self>, GeometryError> {
+        check_inputs(&[], rail, track, settings)?;
+        Ok(Arc::new(Self {
+            rail: rail.clone(),
+            track: track.clone(),
+            grid_mm: settings.rail_grid_mm,
+            placed: TrackRail::new(rail, track, settings.rail_grid_mm)?,
+        }))
+    }
+}
+
+/// [`build_table_after`] on rails made once ([`TrackRails`]); `settings` must keep the
+/// rail grid they were resampled on.
+pub fn build_table_on(
+    rails: &Arc<TrackRails>,
+    left_wheel: &Profile,
+    right_wheel: &Profile,
+    material: &Material,
+    settings: &TableSettings,
+    previous: Option<&WheelsetContactTable>,
+) -> Result<WheelsetContactTable, GeometryError> {
+    let (rail, track) = (&rails.rail, &rails.track);
+    check_inputs(&[left_wheel, right_wheel], rail, track, settings)?;
+    if settings.rail_grid_mm != rails.grid_mm {
+        return Err(GeometryError::BadSetting {
+            field: "rail_grid_mm",
+            value: settings.rail_grid_mm,
+            reason: "differs from the grid the track's rails were resampled on",
+        });
+    }
+    let solver = Solver::new(left_wheel, right_wheel, rails.clone(), material, settings);
     let centred = solver.solve(0.0, Start::Roll(0.0))?;
     let count = |s: &TableSettings| {
         ((s.last_shift_mm - s.first_shift_mm) / s.step_mm + 1e-9).floor() as usize + 1
@@ -361,7 +420,7 @@ pub fn build_table_after(
     let (settings, k) = match widened(first.left_flange.gap_mm, last.right_flange.gap_mm, settings)
     {
         Some(wider) => {
-            check_inputs(left_wheel, right_wheel, rail, track, &wider)?;
+            check_inputs(&[left_wheel, right_wheel], rail, track, &wider)?;
             let k = ((settings.first_shift_mm - wider.first_shift_mm) / settings.step_mm).round();
             (wider, k as usize)
         }
@@ -500,17 +559,13 @@ fn widened(
 }
 
 fn check_inputs(
-    left_wheel: &Profile,
-    right_wheel: &Profile,
+    wheels: &[&Profile],
     rail: &Profile,
     track: &TrackGeometry,
     settings: &TableSettings,
 ) -> Result<(), GeometryError> {
-    for (p, expected) in [
-        (left_wheel, ProfileKind::Wheel),
-        (right_wheel, ProfileKind::Wheel),
-        (rail, ProfileKind::Rail),
-    ] {
+    let kinds = wheels.iter().map(|w| (*w, ProfileKind::Wheel));
+    for (p, expected) in kinds.chain([(rail, ProfileKind::Rail)]) {
         if p.kind() != expected {
             return Err(GeometryError::WrongKind {
                 name: p.name().into(),
@@ -769,8 +824,7 @@ struct WheelSide {
 
 /// Owns its profiles: a table keeps its solver to solve samples when they are first read.
 struct Solver {
-    rail: Profile,
-    track_rail: TrackRail,
+    rails: Arc<TrackRails>,
     left: WheelSide,
     right: WheelSide,
     yaw_rad_per_mm: f64,
@@ -803,12 +857,11 @@ impl Solver {
     fn new(
         left: &Profile,
         right: &Profile,
-        rail: &Profile,
-        track: &TrackGeometry,
+        rails: Arc<TrackRails>,
         material: &Material,
         settings: &TableSettings,
-    ) -> Result<Self, GeometryError> {
-        let track_rail = TrackRail::new(rail, track, settings.rail_grid_mm)?;
+    ) -> Self {
+        let track = &rails.track;
         let hertz = HertzData {
             e_star_pa: material.e_star_pa(),
             poisson: material.poisson,
@@ -828,14 +881,13 @@ impl Solver {
                 flange_lo: flange,
             }
         };
-        Ok(Self {
-            rail: rail.clone(),
-            track_rail,
+        Self {
             left: side(left, -1.0),
             right: side(right, 1.0),
             yaw_rad_per_mm: settings.yaw_rad_per_mm,
             hertz,
-        })
+            rails,
+        }
     }
 
     /// Places wheel point y_w for shift s, roll φ and yaw ψ (centre height 0).
@@ -878,12 +930,12 @@ impl Solver {
     /// Rail height and slope under track Y for a side (left rail mirrored).
     #[inline(always)]
     fn rail_at(&self, sign: f64, y: f64) -> Option<(f64, f64)> {
-        let (lo, hi) = self.track_rail.y_range();
+        let (lo, hi) = self.rails.placed.y_range();
         let yr = sign * y;
         if yr < lo || yr > hi {
             return None;
         }
-        let (z, dz) = self.track_rail.eval(yr);
+        let (z, dz) = self.rails.placed.eval(yr);
         Some((z, sign * dz))
     }
 
@@ -908,7 +960,7 @@ impl Solver {
     #[inline(always)]
     fn gauge_clearance(&self, w: &WheelSide, y: f64, z: f64, h: f64) -> f64 {
         // Gauge side of this side's rail, in the right rail's mirror frame.
-        match self.track_rail.gauge_y_at(z + h) {
+        match self.rails.placed.gauge_y_at(z + h) {
             Some(yg) => yg - w.sign * y,
             None => f64::INFINITY,
         }
@@ -1054,7 +1106,7 @@ impl Solver {
         // d(clearance)/dy_w = dY_gauge/dZ·dZ/dy_w − sign·dY/dy_w.
         let slope = |y_w: f64| {
             let p = self.place(w, s, sp, cp, yaw, y_w);
-            match self.track_rail.gauge_point_at(p.z + h) {
+            match self.rails.placed.gauge_point_at(p.z + h) {
                 Some((_, dz)) if dz > 1e-9 => p.dz_dw / dz - w.sign * p.dy_dw,
                 _ => f64::NAN,
             }
@@ -1067,7 +1119,7 @@ impl Solver {
         let yaw = self.yaw_rad_per_mm * s;
         let no_contact = |w: &WheelSide| GeometryError::NoContact {
             wheel: w.profile.name().into(),
-            rail: self.rail.name().into(),
+            rail: self.rails.rail.name().into(),
             shift_mm: s,
         };
         type Solved = ((f64, f64, f64), (f64, f64, f64));
@@ -1179,7 +1231,7 @@ impl Solver {
     ) -> WheelContact {
         let pl = self.place(w, s, sp, cp, yaw, y_w);
         let (_, dzr) = self.rail_at(w.sign, pl.y).unwrap_or((0.0, 0.0));
-        let rail_y = self.track_rail.own_y_at(w.sign * pl.y);
+        let rail_y = self.rails.placed.own_y_at(w.sign * pl.y);
         let mut c = WheelContact {
             wheel_y_mm: y_w,
             rail_y_mm: rail_y,
@@ -1187,7 +1239,7 @@ impl Solver {
             // Rising towards the flange: towards −Y on the right wheel, +Y on the left.
             contact_angle_rad: (w.sign * dzr).atan(),
             wheel_curvature_per_mm: w.profile.surface_curvature_at(y_w),
-            rail_curvature_per_mm: self.rail.surface_curvature_at(rail_y),
+            rail_curvature_per_mm: self.rails.rail.surface_curvature_at(rail_y),
             ..Default::default()
         };
         // The vertical gap seen along the normal of a contact inclined by δ.
@@ -1231,18 +1283,18 @@ impl Solver {
         // The clearance at y and its gauge point from one placement and one lookup
         // (`flange_clearance` would repeat both).
         let pl = self.place(w, s, sp, cp, yaw, y);
-        let gauge = self.track_rail.gauge_y_at(pl.z + h);
+        let gauge = self.rails.placed.gauge_y_at(pl.z + h);
         let gap = gauge.map_or(f64::INFINITY, |yg| yg - w.sign * pl.y);
         let yg = gauge.unwrap_or(w.sign * pl.y);
-        let rail_y = self.track_rail.own_y_at(yg);
-        let (_, dzr) = self.track_rail.eval(yg);
+        let rail_y = self.rails.placed.own_y_at(yg);
+        let (_, dzr) = self.rails.placed.eval(yg);
         let mut contact = WheelContact {
             wheel_y_mm: y,
             rail_y_mm: rail_y,
             rolling_radius_mm: w.r0_mm + p.height_at(y),
             contact_angle_rad: dzr.atan(),
             wheel_curvature_per_mm: p.surface_curvature_at(y),
-            rail_curvature_per_mm: self.rail.surface_curvature_at(rail_y),
+            rail_curvature_per_mm: self.rails.rail.surface_curvature_at(rail_y),
             ..Default::default()
         };
         // The horizontal gap seen along the normal of a flank inclined by δ.
@@ -1769,15 +1821,8 @@ mod tests {
         // Least clearances at the flange root and inside the flank.
         let (mut at_root, mut inside) = (0, 0);
         for wheel in [&w, &worn] {
-            let solver = Solver::new(
-                wheel,
-                wheel,
-                &rail,
-                &TrackGeometry::default(),
-                &Material::default(),
-                &settings,
-            )
-            .unwrap();
+            let rails = TrackRails::new(&rail, &TrackGeometry::default(), &settings).unwrap();
+            let solver = Solver::new(wheel, wheel, rails, &Material::default(), &settings);
             let side = &solver.right;
             let flange_lo = side.flange_lo.unwrap();
             for shift in [-10.0, -4.0, 0.0, 3.0, 5.5, 7.0, 9.0, 12.0] {
@@ -2102,6 +2147,33 @@ mod tests {
                 .abs()
                 < 1e-3
         );
+    }
+
+    #[test]
+    fn tables_on_rails_made_once_are_the_tables_that_resample_their_own() {
+        let rail = Profile::uic60();
+        let track = TrackGeometry::default();
+        let settings = TableSettings::default();
+        let material = Material::default();
+        let rails = TrackRails::new(&rail, &track, &settings).unwrap();
+        let new = Profile::s1002();
+        let worn = s1002_with_flank_cut(3.0, -38.0, 6.0);
+        for (l, r) in [(&new, &new), (&new, &worn), (&worn, &new)] {
+            let own = build_table(l, r, &rail, &track, &material, &settings).unwrap();
+            let shared = build_table_on(&rails, l, r, &material, &settings, None).unwrap();
+            // Equality of tables compares every sample's state, bit for bit.
+            assert_eq!(own, shared);
+        }
+        // Tables on another rail grid than the rails were resampled on are refused.
+        let finer = TableSettings {
+            rail_grid_mm: 0.025,
+            ..settings.clone()
+        };
+        let e = build_table_on(&rails, &new, &new, &material, &finer, None).unwrap_err();
+        assert!(e.to_string().contains("rail_grid_mm"), "{e}");
+        // A wheel where the rail belongs is refused as before.
+        let e = TrackRails::new(&new, &track, &settings).err().unwrap();
+        assert!(e.to_string().contains("s1002"), "{e}");
     }
 
     #[test]

@@ -9,12 +9,15 @@
 //! kind and its seed, so the loads do not depend on the thread count.
 
 use std::collections::BTreeMap;
+use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
 
 use super::MileageError;
 use super::run::{LoadKey, SectionWearModel};
-use crate::contact::geometry::{ContactSettings, TableSettings, TrackGeometry, build_table_after};
+use crate::contact::geometry::{
+    ContactSettings, TableSettings, TrackGeometry, TrackRails, build_table_on,
+};
 use crate::contact::hertz::Material;
 use crate::contact::table::WheelsetContactTable;
 use crate::profile::Profile;
@@ -120,7 +123,8 @@ impl Default for WearModelSettings {
 /// The section wear model of the real dynamics.
 pub struct DynamicsWearModel {
     vehicle: VehicleParams,
-    rail: Profile,
+    /// The rail placed on the track, shared by every table.
+    rails: Arc<TrackRails>,
     settings: WearModelSettings,
     law: Box<dyn WearLaw>,
     shear_modulus_pa: f64,
@@ -168,9 +172,11 @@ impl DynamicsWearModel {
         settings.validate()?;
         let law = settings.wear_law.build();
         let shear_modulus_pa = settings.material.shear_modulus_pa();
+        let rails = TrackRails::new(&rail, &settings.track_geometry, &settings.table)
+            .map_err(|e| MileageError::Model(format!("contact table: {e}")))?;
         Ok(Self {
             vehicle,
-            rail,
+            rails,
             settings,
             law,
             shear_modulus_pa,
@@ -350,11 +356,10 @@ impl DynamicsWearModel {
         }
         let build = |&(l, r): &(usize, usize)| {
             let previous = self.previous.iter().find(|(k, _)| *k == (l, r));
-            build_table_after(
+            build_table_on(
+                &self.rails,
                 &self.wheels[l],
                 &self.wheels[r],
-                &self.rail,
-                &self.settings.track_geometry,
                 &self.settings.material,
                 &self.settings.table,
                 previous.map(|(_, t)| t),
