@@ -42,8 +42,8 @@ use std::sync::Arc;
 use super::hertz::{Material, hertz_ellipse};
 use super::kalker::creep_coefficients;
 use super::table::{
-    FlangeContact, SampleSolver, TableError, WheelContact, WheelsetContactState,
-    WheelsetContactTable,
+    FlangeContact, OpenFlanges, SampleSolver, SolvedSample, TableError, WheelContact,
+    WheelsetContactState, WheelsetContactTable,
 };
 use crate::profile::{Profile, ProfileError, ProfileKind};
 
@@ -437,8 +437,7 @@ pub fn build_table_on(
                 if !on_grid {
                     return None;
                 }
-                let st = p.solved_state(j as usize)?;
-                let start = (st.roll_rad, st.right.wheel_y_mm, st.left.wheel_y_mm);
+                let start = p.solved_start(j as usize)?;
                 (start.0.is_finite() && start.1.is_finite() && start.2.is_finite()).then_some(start)
             })
             .collect();
@@ -493,13 +492,22 @@ impl TableSolver {
     }
 
     fn solve_at(&self, i: usize) -> Result<WheelsetContactState, GeometryError> {
+        let (mut st, open) = self.solve_open(i)?;
+        let contact = |side: usize| self.solver.flange_contact_from(side, &open);
+        st.left_flange.contact = contact(0);
+        st.right_flange.contact = contact(1);
+        Ok(st)
+    }
+
+    /// [`Self::solve_at`] with the flange contacts left open.
+    fn solve_open(&self, i: usize) -> Result<(WheelsetContactState, OpenFlanges), GeometryError> {
         let start = match self.starts.get(i) {
             Some(Some((roll, right, left))) => Start::Near(*roll, *right, *left),
             _ => Start::Roll(self.roll_guess_rad),
         };
-        let mut st = self.solver.solve(self.shift_of(i), start)?;
+        let (mut st, open) = self.solver.solve_open(self.shift_of(i), start)?;
         st.rise_mm -= self.centred_rise_mm;
-        Ok(st)
+        Ok((st, open))
     }
 }
 
@@ -513,8 +521,16 @@ enum Start {
 }
 
 impl SampleSolver for TableSolver {
-    fn solve(&self, index: usize) -> Result<WheelsetContactState, String> {
-        self.solve_at(index).map_err(|e| e.to_string())
+    fn solve(&self, index: usize) -> Result<SolvedSample, String> {
+        let (state, open) = self.solve_open(index).map_err(|e| e.to_string())?;
+        Ok(SolvedSample {
+            state,
+            open: Some(open),
+        })
+    }
+
+    fn flange_contact(&self, side: usize, open: &OpenFlanges) -> WheelContact {
+        self.solver.flange_contact_from(side, open)
     }
 }
 
@@ -1116,6 +1132,31 @@ impl Solver {
 
     /// Solves the wheelset position at shift s.
     fn solve(&self, s: f64, start: Start) -> Result<WheelsetContactState, GeometryError> {
+        let (mut st, open) = self.solve_open(s, start)?;
+        st.left_flange.contact = self.flange_contact_from(0, &open);
+        st.right_flange.contact = self.flange_contact_from(1, &open);
+        Ok(st)
+    }
+
+    /// The flange contact of side `side` (0 left, 1 right) that [`Self::solve_open`]
+    /// left open.
+    fn flange_contact_from(&self, side: usize, open: &OpenFlanges) -> WheelContact {
+        let w = if side == 0 { &self.left } else { &self.right };
+        let Some(y) = open.wheel_y_mm[side] else {
+            return WheelContact::default();
+        };
+        let s = open.shift_mm;
+        let (sp, cp) = open.roll_rad.sin_cos();
+        let yaw = self.yaw_rad_per_mm * s;
+        self.flange_contact(w, s, sp, cp, yaw, open.height_mm, y)
+    }
+
+    /// [`Self::solve`] with the flange contacts (not their gaps) left open.
+    fn solve_open(
+        &self,
+        s: f64,
+        start: Start,
+    ) -> Result<(WheelsetContactState, OpenFlanges), GeometryError> {
         let yaw = self.yaw_rad_per_mm * s;
         let no_contact = |w: &WheelSide| GeometryError::NoContact {
             wheel: w.profile.name().into(),
@@ -1208,16 +1249,27 @@ impl Solver {
         let (sp, cp) = phi.sin_cos();
         let right = self.contact_at(&self.right, s, sp, cp, yaw, r.0);
         let left = self.contact_at(&self.left, s, sp, cp, yaw, l.0);
-        let right_flange = self.flange(&self.right, s, sp, cp, yaw, h);
-        let left_flange = self.flange(&self.left, s, sp, cp, yaw, h);
-        Ok(WheelsetContactState {
+        let (right_gap, right_y) = self.flange_gap(&self.right, s, sp, cp, yaw, h);
+        let (left_gap, left_y) = self.flange_gap(&self.left, s, sp, cp, yaw, h);
+        let gap = |gap_mm| FlangeContact {
+            gap_mm,
+            contact: WheelContact::default(),
+        };
+        let state = WheelsetContactState {
             left,
             right,
-            left_flange,
-            right_flange,
+            left_flange: gap(left_gap),
+            right_flange: gap(right_gap),
             roll_rad: phi,
             rise_mm: h,
-        })
+        };
+        let open = OpenFlanges {
+            shift_mm: s,
+            roll_rad: phi,
+            height_mm: h,
+            wheel_y_mm: [left_y, right_y],
+        };
+        Ok((state, open))
     }
 
     fn contact_at(
@@ -1250,15 +1302,20 @@ impl Solver {
         c
     }
 
-    /// Horizontal clearance of the flange part to the gauge side, wheelset at height h.
-    fn flange(&self, w: &WheelSide, s: f64, sp: f64, cp: f64, yaw: f64, h: f64) -> FlangeContact {
+    /// Horizontal clearance of the flange part to the gauge side, wheelset at height h,
+    /// and the flange point where it is least (None: no flange candidate).
+    fn flange_gap(
+        &self,
+        w: &WheelSide,
+        s: f64,
+        sp: f64,
+        cp: f64,
+        yaw: f64,
+        h: f64,
+    ) -> (f64, Option<f64>) {
         let Some(flange_lo) = w.flange_lo else {
-            return FlangeContact {
-                gap_mm: NO_FLANGE_GAP_MM,
-                contact: WheelContact::default(),
-            };
+            return (NO_FLANGE_GAP_MM, None);
         };
-        let lateral = |y_w: f64| self.flange_clearance(w, s, sp, cp, yaw, h, y_w);
         let p = &w.profile;
         let (dy, y0) = (p.dy_mm(), p.y0_mm());
         let k_lo = ((flange_lo - y0) / dy).ceil() as usize;
@@ -1272,14 +1329,35 @@ impl Solver {
             }
         }
         if !best.0.is_finite() {
-            return FlangeContact {
-                gap_mm: NO_FLANGE_GAP_MM,
-                contact: WheelContact::default(),
-            };
+            return (NO_FLANGE_GAP_MM, None);
         }
         let yk = y0 + best.1 as f64 * dy;
         let bracket = ((yk - dy).max(flange_lo), (yk + dy).min(w.tread_lo));
         let y = self.refine_flange(w, s, sp, cp, yaw, h, bracket, yk);
+        let pl = self.place(w, s, sp, cp, yaw, y);
+        let gap = self
+            .rails
+            .placed
+            .gauge_y_at(pl.z + h)
+            .map_or(f64::INFINITY, |yg| yg - w.sign * pl.y);
+        (gap, Some(y))
+    }
+
+    /// The flange contact at flange point y ([`Self::flange_gap`]'s), with its Hertz
+    /// and Kalker data.
+    #[allow(clippy::too_many_arguments)]
+    fn flange_contact(
+        &self,
+        w: &WheelSide,
+        s: f64,
+        sp: f64,
+        cp: f64,
+        yaw: f64,
+        h: f64,
+        y: f64,
+    ) -> WheelContact {
+        let lateral = |y_w: f64| self.flange_clearance(w, s, sp, cp, yaw, h, y_w);
+        let p = &w.profile;
         // The clearance at y and its gauge point from one placement and one lookup
         // (`flange_clearance` would repeat both).
         let pl = self.place(w, s, sp, cp, yaw, y);
@@ -1301,10 +1379,7 @@ impl Solver {
         let sin = contact.contact_angle_rad.sin().abs();
         let rise = |yy: f64| (lateral(yy) - gap) * sin;
         attach_hertz_kalker(&mut contact, &self.hertz, rise, p);
-        FlangeContact {
-            gap_mm: gap,
-            contact,
-        }
+        contact
     }
 }
 

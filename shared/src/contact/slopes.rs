@@ -3,7 +3,9 @@
 //! gaps) and the sine and cosine of the tread contact angles from the nearest sample.
 
 use super::geometry::NO_FLANGE_GAP_MM;
-use super::table::{Sample, WheelContact, WheelsetContactState, lerp, lerp_state, lerp_wheel};
+use super::table::{
+    Sample, SampleSolver, WheelContact, WheelsetContactState, lerp, lerp_state, lerp_wheel,
+};
 
 /// Slopes of a table at one shift, per mm of shift.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -27,6 +29,8 @@ pub struct TableAt<'t> {
     pub(super) held: bool,
     pub(super) flip: usize,
     pub(super) step_mm: f64,
+    /// Makes the flange contacts the samples' solves left open.
+    pub(super) solver: Option<&'t dyn SampleSolver>,
 }
 
 impl TableAt<'_> {
@@ -52,10 +56,11 @@ impl TableAt<'_> {
     #[inline(always)]
     pub fn flange(&self, side: usize) -> WheelContact {
         let s = side ^ self.flip;
+        let a = self.a.flange_contact(s, self.solver);
         if self.held {
-            self.a.flange[s].contact
+            a
         } else {
-            lerp_wheel(&self.a.flange[s].contact, &self.b.flange[s].contact, self.t)
+            lerp_wheel(&a, &self.b.flange_contact(s, self.solver), self.t)
         }
     }
 
@@ -149,11 +154,11 @@ impl TableAt<'_> {
     /// The whole state here (as [`super::table::WheelsetContactTable::lookup`] gives it).
     pub fn state(&self) -> WheelsetContactState {
         let mut s = if self.held {
-            self.a.state_seen(self.flip)
+            self.a.state_seen(self.flip, self.solver)
         } else {
             lerp_state(
-                &self.a.state_seen(self.flip),
-                &self.b.state_seen(self.flip),
+                &self.a.state_seen(self.flip, self.solver),
+                &self.b.state_seen(self.flip, self.solver),
                 self.t,
             )
         };

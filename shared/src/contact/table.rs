@@ -81,7 +81,8 @@ pub struct WheelsetContactState {
 
 /// A contact table: states sampled on an equidistant grid of lateral shifts. A table
 /// that [`super::geometry::build_table`] makes solves each sample when it is first read
-/// (the section runs of a wear step read 22–30 % of them), and the value does not depend
+/// (the section runs of a wear step read 40–58 % of them; of the flange contacts, which
+/// only an engaged flange needs, fewer), and the value does not depend
 /// on which were read before or by which thread: each sample is solved from the same
 /// start whenever it is solved ([`super::geometry`]). Clones and the
 /// [`Self::mirrored`] table share the solved samples.
@@ -97,15 +98,52 @@ pub struct WheelsetContactTable {
 
 /// Solves the sample at a grid index of a lazily solved table.
 pub(crate) trait SampleSolver: Send + Sync {
-    fn solve(&self, index: usize) -> Result<WheelsetContactState, String>;
+    fn solve(&self, index: usize) -> Result<SolvedSample, String>;
+
+    /// The flange contact of side `side` (0 left, 1 right) that a solve left open.
+    /// Only solvers that leave some open need it.
+    fn flange_contact(&self, _side: usize, _open: &OpenFlanges) -> WheelContact {
+        WheelContact::default()
+    }
+}
+
+/// A solved sample: its state, whose flange contacts (not their gaps) may be left to
+/// [`SampleSolver::flange_contact`], made when a run first reads them. The dynamics
+/// reads a flange contact only where the flange is engaged, a few samples in ten of
+/// a table; the rest of the flange search (the gap) is needed at every sample.
+pub(crate) struct SolvedSample {
+    pub(crate) state: WheelsetContactState,
+    pub(crate) open: Option<OpenFlanges>,
+}
+
+impl From<WheelsetContactState> for SolvedSample {
+    fn from(state: WheelsetContactState) -> Self {
+        Self { state, open: None }
+    }
+}
+
+/// Where a solve left the flange contacts open: the wheelset's shift, roll and height
+/// and each side's flange point (None: the side has no flange candidate), which is all
+/// the contact is made from.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct OpenFlanges {
+    pub(crate) shift_mm: f64,
+    pub(crate) roll_rad: f64,
+    pub(crate) height_mm: f64,
+    /// Left, right.
+    pub(crate) wheel_y_mm: [Option<f64>; 2],
 }
 
 /// One sample as the dynamics reads it: the sides indexed (0 left, 1 right), with the
 /// tangent and trigonometry of the tread contact angles made once.
-#[derive(Clone, Copy, Debug)]
+#[derive(Debug)]
 pub(crate) struct Sample {
     pub(crate) tread: [WheelContact; 2],
+    /// The flange gaps, and the contacts unless `open` holds them
+    /// ([`Self::flange_contact`]).
     pub(crate) flange: [FlangeContact; 2],
+    open: Option<OpenFlanges>,
+    opened: [OnceLock<WheelContact>; 2],
     pub(crate) roll_rad: f64,
     pub(crate) rise_mm: f64,
     /// tan δ of each tread contact (its interval slopes are their differences).
@@ -115,7 +153,9 @@ pub(crate) struct Sample {
 }
 
 impl Sample {
-    fn of(s: &WheelsetContactState) -> Self {
+    fn of(solved: SolvedSample) -> Self {
+        let SolvedSample { state: s, open } = solved;
+        let s = &s;
         let trig = |d: f64| {
             let (sd, cd) = d.sin_cos();
             [d, sd, cd]
@@ -123,6 +163,8 @@ impl Sample {
         Self {
             tread: [s.left, s.right],
             flange: [s.left_flange, s.right_flange],
+            open,
+            opened: Default::default(),
             roll_rad: s.roll_rad,
             rise_mm: s.rise_mm,
             tan_angle: [
@@ -161,6 +203,8 @@ impl Sample {
         Self {
             tread: [nan; 2],
             flange: [flange; 2],
+            open: None,
+            opened: Default::default(),
             roll_rad: f64::NAN,
             rise_mm: f64::NAN,
             tan_angle: [f64::NAN; 2],
@@ -168,13 +212,38 @@ impl Sample {
         }
     }
 
-    /// The state, seen from the mirrored side where `flip` is 1.
-    pub(crate) fn state_seen(&self, flip: usize) -> WheelsetContactState {
+    /// The flange contact of stored side `side`, made now by `solver` if the solve
+    /// left it open and this is its first read.
+    #[inline(always)]
+    pub(crate) fn flange_contact(
+        &self,
+        side: usize,
+        solver: Option<&dyn SampleSolver>,
+    ) -> WheelContact {
+        match (&self.open, solver) {
+            (Some(open), Some(solver)) => {
+                *self.opened[side].get_or_init(|| solver.flange_contact(side, open))
+            }
+            _ => self.flange[side].contact,
+        }
+    }
+
+    /// The state, seen from the mirrored side where `flip` is 1 (its flange contacts
+    /// made now where they were left open).
+    pub(crate) fn state_seen(
+        &self,
+        flip: usize,
+        solver: Option<&dyn SampleSolver>,
+    ) -> WheelsetContactState {
+        let flange = |side: usize| FlangeContact {
+            gap_mm: self.flange[side].gap_mm,
+            contact: self.flange_contact(side, solver),
+        };
         WheelsetContactState {
             left: self.tread[flip],
             right: self.tread[1 - flip],
-            left_flange: self.flange[flip],
-            right_flange: self.flange[1 - flip],
+            left_flange: flange(flip),
+            right_flange: flange(1 - flip),
             roll_rad: if flip == 1 {
                 -self.roll_rad
             } else {
@@ -204,7 +273,7 @@ impl Samples {
                 None => Err("the table has no solver for unsolved samples".into()),
             };
             match solved {
-                Ok(st) => Sample::of(&st),
+                Ok(st) => Sample::of(st),
                 Err(why) => {
                     // A poisoned lock only means another reader panicked; the record
                     // itself is a plain value.
@@ -315,7 +384,7 @@ impl WheelsetContactTable {
         let cells: Box<[OnceLock<Sample>]> = (0..n).map(|_| OnceLock::new()).collect();
         for (i, st) in known {
             if let Some(c) = cells.get(i) {
-                let _ = c.set(Sample::of(&st));
+                let _ = c.set(Sample::of(st.into()));
             }
         }
         Ok(Self {
@@ -420,14 +489,23 @@ impl WheelsetContactTable {
 
     /// The state of sample i (solved now if need be).
     pub fn state(&self, i: usize) -> WheelsetContactState {
-        self.sample(i).state_seen(self.flip())
+        self.sample(i).state_seen(self.flip(), self.solver())
     }
 
-    /// The state of sample i if it has been solved (by any table sharing it).
-    pub fn solved_state(&self, i: usize) -> Option<WheelsetContactState> {
+    /// The roll and the right and left tread contact points of sample i if it has been
+    /// solved (by any table sharing it): where a later table's solve may start.
+    pub fn solved_start(&self, i: usize) -> Option<(f64, f64, f64)> {
         let j = if self.mirrored { self.len() - 1 - i } else { i };
         let s = self.samples.cells.get(j)?.get()?;
-        Some(s.state_seen(self.flip()))
+        let f = self.flip();
+        let roll = if f == 1 { -s.roll_rad } else { s.roll_rad };
+        Some((roll, s.tread[1 - f].wheel_y_mm, s.tread[f].wheel_y_mm))
+    }
+
+    /// The solver of the samples not solved yet and of the flange contacts left open.
+    #[inline(always)]
+    pub(crate) fn solver(&self) -> Option<&dyn SampleSolver> {
+        self.samples.solver.as_deref()
     }
 
     /// Every sample's state, solving those not solved yet.
@@ -465,6 +543,7 @@ impl WheelsetContactTable {
                 held: true,
                 flip: self.flip(),
                 step_mm: self.step_mm,
+                solver: self.solver(),
             }
         };
         if u.is_nan() {
@@ -485,6 +564,7 @@ impl WheelsetContactTable {
             held: false,
             flip: self.flip(),
             step_mm: self.step_mm,
+            solver: self.solver(),
         }
     }
 }
@@ -601,7 +681,7 @@ mod tests {
     }
 
     impl SampleSolver for Fixture {
-        fn solve(&self, index: usize) -> Result<WheelsetContactState, String> {
+        fn solve(&self, index: usize) -> Result<SolvedSample, String> {
             self.solves
                 .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
             if index >= self.fail_from {
@@ -609,7 +689,7 @@ mod tests {
             }
             let mut s = state_with_radius(10.0 + index as f64);
             s.roll_rad = 1e-3 * index as f64;
-            Ok(s)
+            Ok(s.into())
         }
     }
 
@@ -651,6 +731,71 @@ mod tests {
         assert_eq!(t.states().len(), 11);
         assert_eq!(n(&solves), 11);
         assert_eq!(t.failure(), None);
+    }
+
+    /// Leaves the flange contacts open: side k's contact at sample i has its rolling
+    /// radius 100·(k + 1) + i mm; counts the contacts made.
+    struct OpenFixture {
+        made: Arc<std::sync::atomic::AtomicUsize>,
+    }
+
+    impl SampleSolver for OpenFixture {
+        fn solve(&self, index: usize) -> Result<SolvedSample, String> {
+            let mut state = state_with_radius(10.0 + index as f64);
+            state.left_flange.gap_mm = 5.0 - index as f64;
+            state.right_flange.gap_mm = index as f64;
+            let open = OpenFlanges {
+                shift_mm: index as f64,
+                roll_rad: 0.0,
+                height_mm: 0.0,
+                wheel_y_mm: [Some(-30.0), Some(-30.0)],
+            };
+            Ok(SolvedSample {
+                state,
+                open: Some(open),
+            })
+        }
+
+        fn flange_contact(&self, side: usize, open: &OpenFlanges) -> WheelContact {
+            self.made.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            WheelContact {
+                rolling_radius_mm: 100.0 * (side + 1) as f64 + open.shift_mm,
+                ..Default::default()
+            }
+        }
+    }
+
+    #[test]
+    fn flange_contacts_left_open_are_made_once_when_first_read() {
+        let made = Arc::new(std::sync::atomic::AtomicUsize::new(0));
+        let solver = OpenFixture {
+            made: Arc::clone(&made),
+        };
+        // Samples 0 … 5 at −2.5 … 2.5 mm.
+        let t = WheelsetContactTable::lazy(-2.5, 1.0, 6, Box::new(solver), vec![]).unwrap();
+        let n = || made.load(std::sync::atomic::Ordering::Relaxed);
+        // Contacts and gaps without the flange contacts: 0 mm lies halfway between
+        // samples 2 and 3.
+        let at = t.at(0.0);
+        assert_eq!(at.flange_gaps_mm(), [2.5, 2.5]);
+        assert_eq!(at.treads()[1].rolling_radius_mm, 12.5);
+        assert_eq!(n(), 0, "no flange contact made for the gaps");
+        // The right flange there: the two samples' contacts, made once.
+        assert_eq!(at.flange(1).rolling_radius_mm, 202.5);
+        assert_eq!(t.at(0.25).flange(1).rolling_radius_mm, 202.75);
+        assert_eq!(n(), 2);
+        // The mirror's left flange at −0.25 mm is the same two contacts.
+        let mirror = t.mirrored().unwrap();
+        assert_eq!(mirror.at(-0.25).flange(0).rolling_radius_mm, 202.75);
+        assert_eq!(n(), 2, "the mirror shares the contacts made");
+        // A whole state makes the contacts it reads that were not made yet.
+        let st = t.lookup(0.0);
+        assert_eq!(st.left_flange.contact.rolling_radius_mm, 102.5);
+        assert_eq!(st.right_flange.contact.rolling_radius_mm, 202.5);
+        assert_eq!(st.right_flange.gap_mm, 2.5);
+        assert_eq!(n(), 4);
+        assert_eq!(t.states()[4].left_flange.contact.rolling_radius_mm, 104.0);
+        assert_eq!(n(), 12, "every sample's two contacts, each once");
     }
 
     #[test]

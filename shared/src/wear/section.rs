@@ -1178,15 +1178,12 @@ mod tests {
     }
 
     impl crate::contact::table::SampleSolver for Reaching {
-        fn solve(
-            &self,
-            index: usize,
-        ) -> Result<crate::contact::table::WheelsetContactState, String> {
+        fn solve(&self, index: usize) -> Result<crate::contact::table::SolvedSample, String> {
             let shift = self.table.first_shift_mm() + index as f64 * self.table.step_mm();
             if shift.abs() > self.reach_mm {
                 return Err(format!("no contact at {shift} mm"));
             }
-            Ok(self.table.state(index))
+            Ok(self.table.state(index).into())
         }
     }
 
