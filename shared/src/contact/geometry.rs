@@ -792,6 +792,12 @@ impl TrackRail {
         self.z.eval2(y_track - self.offset_mm)
     }
 
+    /// Height, slope and second derivative at track Y of the right rail.
+    #[inline(always)]
+    fn eval3(&self, y_track: f64) -> (f64, f64, f64) {
+        self.z.eval3(y_track - self.offset_mm)
+    }
+
     fn own_y_at(&self, y_track: f64) -> f64 {
         let u = (y_track - self.offset_mm - self.z.x0()) / self.z.step();
         let k = (u.max(0.0) as usize).min(self.own_y.len() - 2);
@@ -1047,33 +1053,93 @@ impl Solver {
         let (sp, cp) = phi.sin_cos();
         let p = &w.profile;
         let (dy, y0) = (p.dy_mm(), p.y0_mm());
-        let yk = match near {
-            Some(y) => y,
-            None => {
-                let k_lo = ((w.tread_lo - y0) / dy).ceil() as usize;
-                let k_hi = ((w.tread_hi - y0) / dy).floor() as usize;
-                let mut best = (f64::INFINITY, k_lo);
-                for k in k_lo..=k_hi {
-                    let g = self.gap_at_node(w, s, sp, cp, yaw, k);
-                    if g < best.0 {
-                        best = (g, k);
-                    }
-                }
-                if !best.0.is_finite() {
-                    return None;
-                }
-                y0 + best.1 as f64 * dy
-            }
+        let refined = |yk: f64, follow: bool| {
+            let bracket = ((yk - dy).max(w.tread_lo), (yk + dy).min(w.tread_hi));
+            let y = self.refine_tread(w, s, sp, cp, yaw, bracket, yk, follow);
+            (y, self.gap(w, s, sp, cp, yaw, y))
         };
-        let bracket = ((yk - dy).max(w.tread_lo), (yk + dy).min(w.tread_hi));
-        let y = self.refine_tread(w, s, sp, cp, yaw, bracket, yk);
+        let scan = || {
+            // Between the nodes the gap can dip below them by up to 0.1–0.2 mm
+            // where the rail's gauge corner is steep under the wheel (its height
+            // curves by ≈ 2 /mm there), so the lowest node need not be next to the
+            // lowest point: every node that is lowest among its neighbours within
+            // that of the lowest is refined, and the part's ends, which lie between
+            // nodes (a worn flange root falling towards the gauge corner has its
+            // lowest point at the tread part's end), are candidates too (test
+            // `tread_contacts_are_the_lowest_points_of_a_dense_scan`).
+            const DIP_MM: f64 = 0.25;
+            let k_lo = ((w.tread_lo - y0) / dy).ceil() as usize;
+            let k_hi = ((w.tread_hi - y0) / dy).floor() as usize;
+            let node = |k: usize| (self.gap_at_node(w, s, sp, cp, yaw, k), y0 + k as f64 * dy);
+            let mut lowest = f64::INFINITY;
+            // The lowest few candidates (gap, y), unsorted.
+            let mut candidates = [(f64::INFINITY, 0.0); 6];
+            let mut keep = |c: (f64, f64)| {
+                let worst = (0..candidates.len())
+                    .max_by(|&i, &j| candidates[i].0.total_cmp(&candidates[j].0))
+                    .unwrap_or(0);
+                if c.0 < candidates[worst].0 {
+                    candidates[worst] = c;
+                }
+            };
+            let (mut before, mut here) = ((f64::INFINITY, 0.0), node(k_lo));
+            for k in k_lo..=k_hi {
+                let after = if k < k_hi {
+                    node(k + 1)
+                } else {
+                    (f64::INFINITY, 0.0)
+                };
+                if here.0 <= before.0 && here.0 <= after.0 {
+                    keep(here);
+                }
+                lowest = lowest.min(here.0);
+                (before, here) = (here, after);
+            }
+            for end in [w.tread_lo, w.tread_hi] {
+                let g = self.gap(w, s, sp, cp, yaw, end);
+                keep((g, end));
+                lowest = lowest.min(g);
+            }
+            if !lowest.is_finite() {
+                return None;
+            }
+            Some(
+                candidates
+                    .iter()
+                    .filter(|c| c.0 <= lowest + DIP_MM)
+                    .map(|c| refined(c.1, false))
+                    .fold(
+                        (f64::NAN, f64::INFINITY),
+                        |a, b| if b.1 < a.1 { b } else { a },
+                    ),
+            )
+        };
+        let (y, _) = match near {
+            Some(y) => {
+                // A minimum that the search near the last one finds only on its
+                // bracket's edge lies farther off (the contact point runs over a node's
+                // spacing between two rolls): scan for it instead of following it a
+                // node per roll step.
+                let found = refined(y, true);
+                let (a, b) = ((y - dy).max(w.tread_lo), (y + dy).min(w.tread_hi));
+                let on_edge = (found.0 == a && a > w.tread_lo) || (found.0 == b && b < w.tread_hi);
+                if on_edge { scan()? } else { found }
+            }
+            None => scan()?,
+        };
         let pl = self.place(w, s, sp, cp, yaw, y);
         let (zr, dzr) = self.rail_at(w.sign, pl.y)?;
         Some((y, pl.z - zr, pl.dz_phi - dzr * pl.dy_phi))
     }
 
     /// Minimiser of the vertical gap in [a, b] around `centre` ([`refine_min`]; a
-    /// yawed wheel's slope is not available in closed form: Brent's search).
+    /// yawed wheel's slope is not available in closed form: Brent's search). With
+    /// `follow` (`centre` is the minimiser at a nearby roll) Newton's method on the
+    /// gap's slope from it first ([`newton_min`]): it follows that minimum, where a
+    /// flat, conformal gap (a worn flange root on a gauge corner) can hold two within
+    /// a node's spacing, of which the regula falsi from the bracket's ends may take
+    /// either; so a scan's node is refined by the regula falsi alone, and the solve's
+    /// result, which ends on a scan, is the same either way.
     #[allow(clippy::too_many_arguments)]
     fn refine_tread(
         &self,
@@ -1084,10 +1150,37 @@ impl Solver {
         yaw: f64,
         (a, b): (f64, f64),
         centre: f64,
+        follow: bool,
     ) -> f64 {
         let gap = |y: f64| self.gap(w, s, sp, cp, yaw, y);
         if yaw != 0.0 {
             return bracketed_min(gap, a, b);
+        }
+        // The slope d(gap)/dy_w and its derivative, from the unyawed placement
+        // ([`Self::place`]): Y' = sign·cos φ + F'·sin φ, Z' = sign·sin φ − F'·cos φ.
+        let slope_and_rate = |y: f64| {
+            let (f, df, ddf) = w.profile.spline().eval3(y);
+            let r = w.r0_mm + f;
+            let u = w.sign * (w.datum_mm + y);
+            let y_track = s + u * cp + r * sp;
+            let (dy_dw, dz_dw) = (w.sign * cp + df * sp, w.sign * sp - df * cp);
+            let (lo, hi) = self.rails.placed.y_range();
+            let yr = w.sign * y_track;
+            if yr < lo || yr > hi {
+                return (f64::NAN, f64::NAN);
+            }
+            let (_, dz, ddz) = self.rails.placed.eval3(yr);
+            let dzr = w.sign * dz;
+            (
+                dz_dw - dzr * dy_dw,
+                -ddf * cp - ddz * dy_dw * dy_dw - dzr * ddf * sp,
+            )
+        };
+        if let Some(y) = follow
+            .then(|| newton_min(slope_and_rate, (a, b), centre))
+            .flatten()
+        {
+            return y;
         }
         let slope = |y: f64| {
             let p = self.place(w, s, sp, cp, yaw, y);
@@ -1186,6 +1279,23 @@ impl Solver {
         let mut scanned = near.is_none();
         // The last solutions with f < 0 and f > 0, for a bracket that closes on a jump.
         let (mut below, mut above) = (None, None);
+        // Whether a scan found the contacts that the searches near the last ones had.
+        let same_contacts = |a: &Solved, b: &Solved| {
+            let same = |x: f64, y: f64, w: &WheelSide| (x - y).abs() <= 0.5 * w.profile.dy_mm();
+            same(a.0.0, b.0.0, &self.right) && same(a.1.0, b.1.0, &self.left)
+        };
+        // Where a scan undercut them, the bracket and the sides of the balance were
+        // those of the undercut contacts: start them again, else the bracket closes on
+        // the old balance and keeps the undercut contact (a worn flange root whose end
+        // is the lowest point, test `tread_contacts_are_the_lowest_points_of_a_dense_
+        // scan`); and scan at every roll from then on, since a search near the last
+        // contacts can follow the undercut one back. With every gap the lowest of a
+        // scan the balance rises with the roll, and the bracket closes on it.
+        let mut scan_always = false;
+        let restart = |lo: &mut f64, hi: &mut f64, below: &mut Option<_>, above: &mut Option<_>| {
+            (*lo, *hi) = (-0.1, 0.1);
+            (*below, *above) = (None, None);
+        };
         for _ in 0..60 {
             let (r, l) = sol;
             let f = r.1 - l.1;
@@ -1225,22 +1335,30 @@ impl Solver {
                 // point) is not the contact. Go on from the scan's if it found another.
                 let full = eval(phi, None)?;
                 scanned = true;
-                let same = |a: f64, b: f64, w: &WheelSide| (a - b).abs() <= 0.5 * w.profile.dy_mm();
-                let found_again =
-                    same(full.0.0, r.0, &self.right) && same(full.1.0, l.0, &self.left);
                 // The scan's minimisers either way: refined from the scan's nodes they
                 // depend on the roll alone, not on the path of the iterations (a flat,
                 // conformal gap leaves a minimiser refined from elsewhere a little off).
+                let found_again = same_contacts(&full, &sol);
                 sol = full;
                 if found_again {
                     break;
                 }
+                restart(&mut lo, &mut hi, &mut below, &mut above);
+                scan_always = true;
                 continue;
             }
+            // Roll steps after the first are small: search near the minimisers. A step
+            // this small leaves the balance within the tolerance (Newton's error is
+            // quadratic): scan at once instead of confirming it near first.
+            let last_step = next - phi;
             phi = next;
-            // Roll steps after the first are small: search near the minimisers.
-            sol = eval(phi, Some((sol.0.0, sol.1.0)))?;
-            scanned = false;
+            scanned = scan_always || last_step.abs() < 1e-8;
+            let before = sol;
+            sol = eval(phi, (!scanned).then_some((sol.0.0, sol.1.0)))?;
+            if scanned && !scan_always && !same_contacts(&sol, &before) {
+                restart(&mut lo, &mut hi, &mut below, &mut above);
+                scan_always = true;
+            }
         }
         let (r, l) = sol;
         // The wheel that reaches its rail first carries the wheelset (the other's gap
@@ -1320,18 +1438,25 @@ impl Solver {
         let (dy, y0) = (p.dy_mm(), p.y0_mm());
         let k_lo = ((flange_lo - y0) / dy).ceil() as usize;
         let k_hi = ((w.tread_lo - y0) / dy).floor() as usize;
-        let mut best = (f64::INFINITY, k_lo);
+        let mut best = (f64::INFINITY, y0 + k_lo as f64 * dy);
         for k in k_lo..=k_hi {
             let (y, z) = self.node_point(w, s, sp, cp, yaw, k);
             let g = self.gauge_clearance(w, y, z, h);
             if g < best.0 {
-                best = (g, k);
+                best = (g, y0 + k as f64 * dy);
+            }
+        }
+        // The part's ends too, between nodes (as the tread scan's).
+        for end in [flange_lo, w.tread_lo] {
+            let g = self.flange_clearance(w, s, sp, cp, yaw, h, end);
+            if g < best.0 {
+                best = (g, end);
             }
         }
         if !best.0.is_finite() {
             return (NO_FLANGE_GAP_MM, None);
         }
-        let yk = y0 + best.1 as f64 * dy;
+        let yk = best.1;
         let bracket = ((yk - dy).max(flange_lo), (yk + dy).min(w.tread_lo));
         let y = self.refine_flange(w, s, sp, cp, yaw, h, bracket, yk);
         let pl = self.place(w, s, sp, cp, yaw, y);
@@ -1445,6 +1570,48 @@ fn refine_min(
         }
     }
     bracketed_min(value, a, b)
+}
+
+/// Minimiser in (a, b) by Newton's method on its `slope_and_rate` (the slope and the
+/// slope's derivative) from `centre`, to a slope of 1e-11 or a step of 1e-9 mm (as
+/// [`illinois_root`]): 2–3 evaluations from a grid node or the minimiser at a nearby
+/// roll, against ~8 of the regula falsi. None where it cannot vouch for the result
+/// (a step leaving the bracket its iterates keep, a gap not convex there, no rail
+/// under a point): the caller then takes [`refine_min`], which also finds minima on
+/// the bracket's ends.
+fn newton_min(
+    slope_and_rate: impl Fn(f64) -> (f64, f64),
+    (a, b): (f64, f64),
+    centre: f64,
+) -> Option<f64> {
+    let (mut lo, mut hi) = (a, b);
+    let mut y = centre.clamp(a, b);
+    for _ in 0..12 {
+        let (g, rate) = slope_and_rate(y);
+        if !(g.is_finite() && rate.is_finite()) {
+            return None;
+        }
+        if g.abs() < 1e-11 {
+            return Some(y);
+        }
+        if g < 0.0 {
+            lo = y;
+        } else {
+            hi = y;
+        }
+        if rate <= 0.0 {
+            return None;
+        }
+        let next = y - g / rate;
+        if !(next > lo && next < hi) {
+            return None;
+        }
+        if (next - y).abs() < 1e-9 {
+            return Some(next);
+        }
+        y = next;
+    }
+    None
 }
 
 /// Root of `slope` in [lo, hi] given slope(lo) < 0 < slope(hi): Illinois regula
@@ -2222,6 +2389,87 @@ mod tests {
                 .abs()
                 < 1e-3
         );
+    }
+
+    /// Per sample of a table built for `left` and `right` on UIC60: how far (mm) the
+    /// gap at each reported tread contact lies above the lowest gap of a 5 µm scan
+    /// of its tread part at the sample's roll, and how far those lowest gaps of the
+    /// two wheels are from balancing; the worst of each over the table, with its shift.
+    fn tread_contacts_against_a_dense_scan(
+        left: &Profile,
+        right: &Profile,
+    ) -> ((f64, f64), (f64, f64)) {
+        let rail = Profile::uic60();
+        let settings = TableSettings::default();
+        let track = TrackGeometry::default();
+        let table =
+            build_table(left, right, &rail, &track, &Material::default(), &settings).unwrap();
+        let rails = TrackRails::new(&rail, &track, &settings).unwrap();
+        let solver = Solver::new(left, right, rails, &Material::default(), &settings);
+        let (mut above, mut unbalanced) = ((0.0f64, 0.0), (0.0f64, 0.0));
+        for (i, st) in table.states().iter().enumerate() {
+            let s = table.first_shift_mm() + i as f64 * table.step_mm();
+            let (sp, cp) = st.roll_rad.sin_cos();
+            let lowest = |w: &WheelSide| {
+                let n = ((w.tread_hi - w.tread_lo) / 0.005).floor() as usize;
+                (0..=n)
+                    .map(|k| solver.gap(w, s, sp, cp, 0.0, w.tread_lo + k as f64 * 0.005))
+                    .fold(f64::INFINITY, f64::min)
+            };
+            let (lr, ll) = (lowest(&solver.right), lowest(&solver.left));
+            let gr = solver.gap(&solver.right, s, sp, cp, 0.0, st.right.wheel_y_mm);
+            let gl = solver.gap(&solver.left, s, sp, cp, 0.0, st.left.wheel_y_mm);
+            let worst = (gr - lr).max(gl - ll);
+            if worst > above.0 {
+                above = (worst, s);
+            }
+            if (lr - ll).abs() > unbalanced.0 {
+                unbalanced = ((lr - ll).abs(), s);
+            }
+        }
+        (above, unbalanced)
+    }
+
+    #[test]
+    fn tread_contacts_are_the_lowest_points_of_a_dense_scan() {
+        // Worn wheels of the built-in line (`simulate --line --profiles-out`, model
+        // revision 9: the leading right wheel after 30 steps, the leading left one
+        // after 60), as a pair and each beside a new wheel. Their flange roots fall
+        // towards the gauge corner, where the gap dips between the scan's 1 mm nodes;
+        // revision 9 reported contacts 0.14–0.17 mm above the lowest point there.
+        let worn = [
+            (
+                "line_step30_ws0_right",
+                include_str!("testdata/line_step30_ws0_right.csv"),
+            ),
+            (
+                "line_step60_ws0_left",
+                include_str!("testdata/line_step60_ws0_left.csv"),
+            ),
+        ];
+        for (name, text) in worn {
+            let w = crate::profile::readers::parse_csv(
+                name,
+                text,
+                ProfileKind::Wheel,
+                &Default::default(),
+            )
+            .unwrap();
+            for (left, right) in [(&w, &w), (&w, &Profile::s1002())] {
+                let ((above, at), (unbalanced, at_b)) =
+                    tread_contacts_against_a_dense_scan(left, right);
+                // The solver's tolerances are ~1e-9 mm; a flat, conformal gap leaves
+                // two lowest points within ~2e-4 mm of each other.
+                assert!(
+                    above < 1e-3,
+                    "{name}: contact {above} mm above the lowest at {at} mm"
+                );
+                assert!(
+                    unbalanced < 1e-3,
+                    "{name}: lowest gaps {unbalanced} mm apart at {at_b} mm"
+                );
+            }
+        }
     }
 
     #[test]

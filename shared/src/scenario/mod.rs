@@ -98,8 +98,12 @@ fn rejected(key: String, e: &dyn std::fmt::Display) -> Invalid {
 /// ~1e-8 mm, realizations that diverge from there); 8 the load updates sampling 25 m
 /// each; 9 the contact tables whose samples are solved when first read, each ending on
 /// the lowest contact at its roll, and the load reuse judged by the rate the profiles
-/// moved at before the load (not by the move its own wear drives).
-pub const MODEL_REVISION: u32 = 9;
+/// moved at before the load (not by the move its own wear drives); 10 the tread scans
+/// that find the lowest point between nodes and at the tread part's ends (revision 9
+/// missed it by up to 0.17 mm on worn flange roots), the roll iteration that starts
+/// again from a scan that undercut its contacts, and Newton's method for the searches
+/// near the last contact.
+pub const MODEL_REVISION: u32 = 10;
 
 fn is_default_smoothing(s: &SmoothingSettings) -> bool {
     *s == SmoothingSettings::default()
