@@ -1053,10 +1053,14 @@ impl Solver {
         let (sp, cp) = phi.sin_cos();
         let p = &w.profile;
         let (dy, y0) = (p.dy_mm(), p.y0_mm());
+        // The minimiser near yk with its gap and the gap's rate with the roll, from one
+        // placement (None where no rail lies under it).
         let refined = |yk: f64, follow: bool| {
             let bracket = ((yk - dy).max(w.tread_lo), (yk + dy).min(w.tread_hi));
             let y = self.refine_tread(w, s, sp, cp, yaw, bracket, yk, follow);
-            (y, self.gap(w, s, sp, cp, yaw, y))
+            let pl = self.place(w, s, sp, cp, yaw, y);
+            let (zr, dzr) = self.rail_at(w.sign, pl.y)?;
+            Some((y, pl.z - zr, pl.dz_phi - dzr * pl.dy_phi))
         };
         let scan = || {
             // Between the nodes the gap can dip below them by up to 0.1–0.2 mm
@@ -1103,33 +1107,28 @@ impl Solver {
             if !lowest.is_finite() {
                 return None;
             }
-            Some(
-                candidates
-                    .iter()
-                    .filter(|c| c.0 <= lowest + DIP_MM)
-                    .map(|c| refined(c.1, false))
-                    .fold(
-                        (f64::NAN, f64::INFINITY),
-                        |a, b| if b.1 < a.1 { b } else { a },
-                    ),
-            )
+            candidates
+                .iter()
+                .filter(|c| c.0 <= lowest + DIP_MM)
+                .filter_map(|c| refined(c.1, false))
+                .fold(None, |a: Option<(f64, f64, f64)>, b| match a {
+                    Some(a) if a.1 <= b.1 => Some(a),
+                    _ => Some(b),
+                })
         };
-        let (y, _) = match near {
+        match near {
             Some(y) => {
                 // A minimum that the search near the last one finds only on its
                 // bracket's edge lies farther off (the contact point runs over a node's
                 // spacing between two rolls): scan for it instead of following it a
                 // node per roll step.
-                let found = refined(y, true);
+                let found = refined(y, true)?;
                 let (a, b) = ((y - dy).max(w.tread_lo), (y + dy).min(w.tread_hi));
                 let on_edge = (found.0 == a && a > w.tread_lo) || (found.0 == b && b < w.tread_hi);
-                if on_edge { scan()? } else { found }
+                if on_edge { scan() } else { Some(found) }
             }
-            None => scan()?,
-        };
-        let pl = self.place(w, s, sp, cp, yaw, y);
-        let (zr, dzr) = self.rail_at(w.sign, pl.y)?;
-        Some((y, pl.z - zr, pl.dz_phi - dzr * pl.dy_phi))
+            None => scan(),
+        }
     }
 
     /// Minimiser of the vertical gap in [a, b] around `centre` ([`refine_min`]; a
