@@ -102,8 +102,11 @@ fn rejected(key: String, e: &dyn std::fmt::Display) -> Invalid {
 /// that find the lowest point between nodes and at the tread part's ends (revision 9
 /// missed it by up to 0.17 mm on worn flange roots), the roll iteration that starts
 /// again from a scan that undercut its contacts, and Newton's method for the searches
-/// near the last contact.
-pub const MODEL_REVISION: u32 = 10;
+/// near the last contact; 11 the smoothing's arc push that ends where it has stalled
+/// (`smoothing.push_stall_sweeps`), and section runs that no longer read the contacts
+/// at their ends for an energy nobody asked for (whose samples then started the next
+/// table's solves).
+pub const MODEL_REVISION: u32 = 11;
 
 fn is_default_smoothing(s: &SmoothingSettings) -> bool {
     *s == SmoothingSettings::default()

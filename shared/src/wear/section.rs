@@ -228,9 +228,11 @@ pub struct SectionRun {
     /// Work done over the sampled distance (energy balance); all zero unless
     /// `SectionRunSettings::energy_ledger` is set.
     pub ledger: EnergyLedger,
-    /// Mechanical energy at the start and end of the sampled distance, J.
-    pub energy_start_j: f64,
-    pub energy_end_j: f64,
+    /// Mechanical energy at the start and end of the sampled distance, J; with the
+    /// ledger only (evaluating it reads the contacts once more at each end, which a
+    /// production run has no use for).
+    pub energy_start_j: Option<f64>,
+    pub energy_end_j: Option<f64>,
     /// Track position of the vehicle's centre at the end, m (the rearmost wheelset is
     /// half the wheelbase and half the bogie spacing behind it): where a continued run of
     /// the same kind picks up ([`Continuation`]).
@@ -435,7 +437,7 @@ fn integrate<const LEDGER: bool>(
     if !st.q.iter().chain(st.v.iter()).all(|x| x.is_finite()) {
         return Err(DynamicsError::Diverged(s - s0).into());
     }
-    let energy_start_j = model.energy_of(st, s);
+    let energy_start_j = LEDGER.then(|| model.energy_of(st, s));
     model.reset_ledger();
 
     let mut wear = vec![vec![0.0; g.n]; 8];
@@ -578,7 +580,7 @@ fn integrate<const LEDGER: bool>(
         })
         .collect();
     let ledger = model.ledger();
-    let energy_end_j = model.energy_of(st, s);
+    let energy_end_j = LEDGER.then(|| model.energy_of(st, s));
     Ok(SectionRun {
         load: SectionWearLoad {
             y0_mm: g.y0_mm,
@@ -1112,8 +1114,9 @@ mod tests {
         assert!(on.load.wheelsets.iter().any(|w| flanging(w) > 0.1));
         assert_eq!(off.load, on.load);
         assert_eq!(off.end_state, on.end_state);
-        assert_eq!(off.energy_start_j, on.energy_start_j);
-        assert_eq!(off.energy_end_j, on.energy_end_j);
+        assert_eq!((off.energy_start_j, off.energy_end_j), (None, None));
+        assert!(on.energy_start_j.is_some_and(f64::is_finite));
+        assert!(on.energy_end_j.is_some_and(f64::is_finite));
         assert_eq!(off.ledger, EnergyLedger::default());
         assert!(
             on.ledger.friction_j > 0.0 && on.ledger.damping_j > 0.0,
@@ -1137,7 +1140,7 @@ mod tests {
         let l = r.ledger;
         let rhs = l.torque_j + l.drawbar_j + l.lateral_j
             - l.damping_j
-            - (r.energy_end_j - r.energy_start_j);
+            - (r.energy_end_j.unwrap() - r.energy_start_j.unwrap());
         assert!(l.friction_j > 0.0);
         let rel = (l.friction_j - rhs).abs() / l.friction_j;
         assert!(

@@ -51,6 +51,13 @@ pub struct SmoothingSettings {
     /// Most Gauss–Seidel sweeps when pushing the arc chain in (default 500; a sweep
     /// costs one pass over the elements, and spreading a narrow band takes many).
     pub max_push_sweeps: usize,
+    /// The push also ends when its largest excess curvature has fallen by less than 1 %
+    /// over this many sweeps (default 50; 0: only `max_push_sweeps` ends it). A push
+    /// that stalls so is circling a fixed point, an element lifted onto a neighbour
+    /// that lifts it back: in the paper study's seed 1, 405 of the 462 pushes that
+    /// ran past 450 sweeps had not lowered their excess by 1 % in the last 200, and
+    /// those sweeps were two thirds of all (model revision 11).
+    pub push_stall_sweeps: usize,
     /// Curvature tolerance of the compatibility check, 1/mm (default 1e-3, i.e. a valley
     /// of radius 1000 mm more than the rail allows is accepted; the grid's second
     /// differences of a smooth profile are not more accurate than this).
@@ -63,6 +70,7 @@ impl Default for SmoothingSettings {
             spline_length_mm: 4.0,
             max_rounds: 8,
             max_push_sweeps: 500,
+            push_stall_sweeps: 50,
             curvature_tolerance_per_mm: 1e-3,
         }
     }
@@ -127,6 +135,10 @@ pub struct SmoothingReport {
     /// spread the band onto), 1/mm: what a step's wear cannot undo (it only removes
     /// material). Compare `max_excess_curvature_per_mm` with it.
     pub pre_step_excess_curvature_per_mm: f64,
+    /// Sweeps of the arc push over all rounds, and the rounds whose push ended because it
+    /// had stalled (`SmoothingSettings::push_stall_sweeps`).
+    pub push_sweeps: usize,
+    pub pushes_stalled: usize,
 }
 
 /// Why smoothing refused its input.
@@ -287,6 +299,8 @@ pub fn smooth_wear_depth(
                 max_excess_curvature_per_mm: 0.0,
                 mass_change_rel: 0.0,
                 pre_step_excess_curvature_per_mm: 0.0,
+                push_sweeps: 0,
+                pushes_stalled: 0,
             },
         ));
     }
@@ -294,6 +308,7 @@ pub fn smooth_wear_depth(
     let tol = settings.curvature_tolerance_per_mm;
     let lambda = settings.spline_length_mm.powi(4) / dy_mm;
     let mut rounds = 0;
+    let (mut push_sweeps, mut pushes_stalled) = (0, 0);
     let mut excess = max_excess(z_before_mm, &d, &lim, dy_mm);
     while rounds < settings.max_rounds.max(1) {
         rounds += 1;
@@ -310,13 +325,15 @@ pub fn smooth_wear_depth(
             design: design_curvature_per_mm,
             dy: dy_mm,
         };
-        push_arc_chain(
+        let push = push_arc_chain(
             &ground,
             &mut d,
             &mut lim,
             0.5 * tol,
-            settings.max_push_sweeps,
+            (settings.max_push_sweeps, settings.push_stall_sweeps),
         );
+        push_sweeps += push.sweeps;
+        pushes_stalled += usize::from(push.stalled);
         rescale(radius_mm, &mut d, target);
         excess = max_excess(z_before_mm, &d, &lim, dy_mm);
         if excess <= tol {
@@ -337,6 +354,8 @@ pub fn smooth_wear_depth(
             max_excess_curvature_per_mm: excess,
             mass_change_rel: mass(radius_mm, &d) / target - 1.0,
             pre_step_excess_curvature_per_mm: pre_step_excess,
+            push_sweeps,
+            pushes_stalled,
         },
     ))
 }
@@ -359,13 +378,26 @@ struct PushGround<'a> {
     dy: f64,
 }
 
+/// Share by which a push's largest excess must fall over `push_stall_sweeps` sweeps for
+/// it to go on.
+const STALL_DROP: f64 = 0.01;
+
+/// How an arc push ended.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct PushEnd {
+    sweeps: usize,
+    /// Ended because the largest excess had stalled (not compatible, not at the cap).
+    stalled: bool,
+}
+
+/// `sweeps`: the most sweeps and the stall window (`SmoothingSettings`).
 fn push_arc_chain(
     g: &PushGround<'_>,
     d: &mut [f64],
     lim: &mut [Option<f64>],
     tol: f64,
-    sweeps: usize,
-) {
+    (sweeps, stall): (usize, usize),
+) -> PushEnd {
     let PushGround {
         z_before,
         radius,
@@ -380,7 +412,14 @@ fn push_arc_chain(
     // are local).
     let mut pending: Vec<bool> = lim.iter().map(Option::is_some).collect();
     let (mut lo, mut hi) = (1, n - 1);
-    for _ in 0..sweeps {
+    // The largest excess at the last stall check.
+    let mut checked = f64::INFINITY;
+    let mut end = PushEnd {
+        sweeps: 0,
+        stalled: false,
+    };
+    for sweep in 1..=sweeps {
+        end.sweeps = sweep;
         let mut worst: f64 = 0.0;
         let (mut next_lo, mut next_hi) = (n, 0);
         let mut i = lo;
@@ -429,12 +468,20 @@ fn push_arc_chain(
         if worst <= tol {
             break;
         }
+        if stall > 0 && sweep % stall == 0 {
+            if worst > (1.0 - STALL_DROP) * checked {
+                end.stalled = true;
+                break;
+            }
+            checked = worst;
+        }
         lo = next_lo;
         hi = next_hi;
         if lo >= hi {
             break;
         }
     }
+    end
 }
 
 /// Cubic smoothing spline (Reinsch 1967) of equidistant data `y` with step `h`: the
@@ -692,7 +739,7 @@ mod tests {
             let (mut d_full, mut lim_full) = (depth.clone(), lim.clone());
             let (mut d, mut lim) = (depth.clone(), lim);
             push_every_element(&g, &mut d_full, &mut lim_full, 1e-4);
-            push_arc_chain(&g, &mut d, &mut lim, 1e-4, 500);
+            push_arc_chain(&g, &mut d, &mut lim, 1e-4, (500, 0));
             assert_eq!(d, d_full, "wear {depth:?}");
             assert_eq!(lim, lim_full, "wear {depth:?}");
             pushes_differ += usize::from(d != depth);
@@ -856,5 +903,72 @@ mod tests {
         let worn: Vec<f64> = z.iter().zip(&d).map(|(a, b)| a - b).collect();
         let q = p.with_heights(worn).unwrap();
         q.validate().unwrap();
+    }
+
+    /// The inputs of one wheel's smoothing in a step (columns as `smooth_wear_depth`'s
+    /// arguments, 1 mm grid), written from two steps of the paper study's seed 1 whose
+    /// arc pushes stalled.
+    fn step_inputs(csv: &str) -> [Vec<f64>; 5] {
+        let mut cols: [Vec<f64>; 5] = Default::default();
+        for line in csv.lines().skip(1) {
+            for (c, v) in cols.iter_mut().zip(line.split(',')) {
+                c.push(v.parse().unwrap());
+            }
+        }
+        cols
+    }
+
+    #[test]
+    fn a_stalled_arc_push_ends_early_with_the_depth_that_pushing_on_gives() {
+        // A tread band made compatible in 3 rounds, and a flank band that stays
+        // incompatible for all 8 (its pre-step profile already was): pushed to the cap
+        // of 500 sweeps per round, or ended where 50 sweeps lowered the excess by < 1 %.
+        for (name, csv) in [
+            ("tread", include_str!("testdata/push_stalls_tread.csv")),
+            ("flank", include_str!("testdata/push_stalls_flank.csv")),
+        ] {
+            let [z, depth, kappa, design, radius] = step_inputs(csv);
+            let smooth = |stall| {
+                let settings = SmoothingSettings {
+                    push_stall_sweeps: stall,
+                    ..SmoothingSettings::default()
+                };
+                smooth_wear_depth(&z, &depth, &kappa, &design, &radius, 1.0, &settings).unwrap()
+            };
+            let (full, full_rep) = smooth(0);
+            let (cut, cut_rep) = smooth(50);
+            assert_eq!(full_rep.pushes_stalled, 0, "{name}");
+            assert!(cut_rep.pushes_stalled >= 1, "{name}: {cut_rep:?}");
+            assert!(
+                cut_rep.push_sweeps * 2 < full_rep.push_sweeps,
+                "{name}: {} against {} sweeps",
+                cut_rep.push_sweeps,
+                full_rep.push_sweeps
+            );
+            assert_eq!(
+                (cut_rep.rounds, cut_rep.compatible),
+                (full_rep.rounds, full_rep.compatible),
+                "{name}"
+            );
+            // The sweeps left out moved the depth by a few µm at most (0.3 % of the
+            // deepest element on the flank, where the radial depth is mm) and the excess
+            // by under 1 %: what a stalled push does, it undoes.
+            let deepest = depth.iter().copied().fold(0.0, f64::max);
+            let moved = full
+                .iter()
+                .zip(&cut)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max);
+            assert!(moved < 0.005 * deepest, "{name}: {moved} mm of {deepest}");
+            let (e_full, e_cut) = (
+                full_rep.max_excess_curvature_per_mm,
+                cut_rep.max_excess_curvature_per_mm,
+            );
+            assert!(
+                (e_cut - e_full).abs() <= 0.01 * e_full,
+                "{name}: {e_cut} / {e_full}"
+            );
+            assert!(cut_rep.mass_change_rel.abs() < 1e-9, "{name}: {cut_rep:?}");
+        }
     }
 }
