@@ -323,7 +323,9 @@ pub fn build_table(
 /// [`build_table`] for profiles that a little wear has made of those of `previous` (the
 /// same wheelset's table of the last wear step): each sample's solve starts from the
 /// roll and contact points of the previous table's sample at the same shift where that
-/// one was solved (a few near searches instead of scans from the centred roll). Each
+/// one was solved or had a start itself ([`WheelsetContactTable::start_after`]), else
+/// from a solved neighbour's within 0.2 mm (a few near searches instead of scans from
+/// the centred roll). Each
 /// solve ends on a scan for the lowest contact at its roll, so the start decides only
 /// where a flat, conformal gap leaves the minimiser ill-determined (a flank cut hugging
 /// the gauge corner in deep flange overlap: 5 of 241 samples, ≤ 0.05 mm, test
@@ -429,16 +431,25 @@ pub fn build_table_on(
     let n_all = count(&settings);
     sampler.index_of_origin = k as i64;
     if let Some(p) = previous {
-        sampler.starts = (0..n_all)
-            .map(|i| {
-                let u = p.position(sampler.shift_of(i));
-                let j = u.round();
-                let on_grid = (u - j).abs() < 1e-6 && j >= 0.0 && (j as usize) < p.len();
-                if !on_grid {
-                    return None;
-                }
-                let start = p.solved_start(j as usize)?;
-                (start.0.is_finite() && start.1.is_finite() && start.2.is_finite()).then_some(start)
+        // Sample i of the previous table at the same shift, if there is one.
+        let same_shift = |i: usize| {
+            let u = p.position(sampler.shift_of(i));
+            let j = u.round();
+            ((u - j).abs() < 1e-6 && j >= 0.0 && (j as usize) < p.len()).then_some(j as usize)
+        };
+        let finite = |s: (f64, f64, f64)| s.0.is_finite() && s.1.is_finite() && s.2.is_finite();
+        let own: Vec<Option<usize>> = (0..n_all).map(same_shift).collect();
+        let solved: Vec<Option<(f64, f64, f64)>> = own
+            .iter()
+            .map(|j| j.and_then(|j| p.solved_start(j)).filter(|&s| finite(s)))
+            .collect();
+        sampler.starts = own
+            .iter()
+            .enumerate()
+            .map(|(i, j)| {
+                j.and_then(|j| p.start_after(j))
+                    .filter(|&s| finite(s))
+                    .or_else(|| neighbour_start(&solved, i))
             })
             .collect();
     }
@@ -450,6 +461,25 @@ pub fn build_table_on(
         Box::new(sampler),
         known,
     )?)
+}
+
+/// Samples of a previous table that a sample of the new one may start from where its
+/// own shift was not solved there, each way (0.2 mm on the 0.1 mm step).
+const NEIGHBOUR_STARTS: usize = 2;
+
+/// The start of sample i from the nearest sample within [`NEIGHBOUR_STARTS`] that the
+/// previous table solved (`solved`, per sample of the new table; the lower one where two
+/// are as near), for a sample that has no start of its own: one no run has read yet,
+/// beside one that was (the shifts the runs reach move with the wear and the lines
+/// run). It then starts with near searches from the neighbour's roll and contact points
+/// instead of a scan from the centred roll, and still ends on a scan. Only solved
+/// neighbours count, not their handed-on starts, so a start is never more than
+/// [`NEIGHBOUR_STARTS`] samples from the shift it was solved at.
+fn neighbour_start(solved: &[Option<(f64, f64, f64)>], i: usize) -> Option<(f64, f64, f64)> {
+    (1..=NEIGHBOUR_STARTS).find_map(|d| {
+        let below = i.checked_sub(d).and_then(|j| solved[j]);
+        below.or_else(|| solved.get(i + d).copied().flatten())
+    })
 }
 
 /// [`build_table`] with every sample solved, also returning the jumps and flange
@@ -531,6 +561,10 @@ impl SampleSolver for TableSolver {
 
     fn flange_contact(&self, side: usize, open: &OpenFlanges) -> WheelContact {
         self.solver.flange_contact_from(side, open)
+    }
+
+    fn start(&self, index: usize) -> Option<(f64, f64, f64)> {
+        self.starts.get(index).copied().flatten()
     }
 }
 
@@ -2284,6 +2318,47 @@ mod tests {
             "{worst_mm} mm, {worst_rad} rad"
         );
         assert!(same * 10 > 9 * all.len(), "{same} of {} samples", all.len());
+    }
+
+    #[test]
+    fn a_start_is_handed_on_over_tables_that_did_not_solve_its_sample() {
+        // Table a solves samples 100..=110 (and its ends, for the widening); b is built
+        // after a and solves none of the middle; c after b.
+        let a = worn_pair_table(None);
+        let n = a.len();
+        for i in 100..=110 {
+            a.state(i);
+        }
+        let b = worn_pair_table(Some(&a));
+        let c = worn_pair_table(Some(&b));
+        assert_eq!((b.len(), c.len()), (n, n));
+        for i in 3..n - 3 {
+            let solved_by_a = (100..=110).contains(&i);
+            assert_eq!(a.solved_start(i).is_some(), solved_by_a, "sample {i}");
+            // b's own start: a's solution at the same shift, else at the nearest solved
+            // shift within two samples (the lower where two are as near).
+            let expected = match i {
+                100..=110 => a.solved_start(i),
+                98 | 99 => a.solved_start(100),
+                111 | 112 => a.solved_start(110),
+                _ => None,
+            };
+            assert_eq!(b.solved_start(i), None, "b solved sample {i}");
+            assert_eq!(b.start_after(i), expected, "sample {i}");
+            // c inherits b's starts as they are: a start is never handed on to a shift
+            // farther than two samples from the one it was solved at.
+            assert_eq!(c.start_after(i), expected, "sample {i} of c");
+        }
+        // And a solve from a handed-on start is the solve from a's own (the same
+        // roll and points), bit for bit: b's and c's sample 105 are a's table's
+        // started from a.
+        let from_a = worn_pair_table(Some(&a));
+        assert_eq!(c.state(105), from_a.state(105));
+        assert_eq!(c.state(112), from_a.state(112));
+        // The mirror image hands on the mirrored start.
+        let m = b.mirrored().expect("the pair's table is symmetric");
+        let (roll, right, left) = b.start_after(105).unwrap();
+        assert_eq!(m.start_after(n - 1 - 105), Some((-roll, left, right)));
     }
 
     #[test]

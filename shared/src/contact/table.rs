@@ -105,6 +105,12 @@ pub(crate) trait SampleSolver: Send + Sync {
     fn flange_contact(&self, _side: usize, _open: &OpenFlanges) -> WheelContact {
         WheelContact::default()
     }
+
+    /// Where the solve of sample `index` starts: its roll and right and left tread
+    /// contact points, if it starts from another table's (None: from a scan).
+    fn start(&self, _index: usize) -> Option<(f64, f64, f64)> {
+        None
+    }
 }
 
 /// A solved sample: its state, whose flange contacts (not their gaps) may be left to
@@ -495,11 +501,30 @@ impl WheelsetContactTable {
     /// The roll and the right and left tread contact points of sample i if it has been
     /// solved (by any table sharing it): where a later table's solve may start.
     pub fn solved_start(&self, i: usize) -> Option<(f64, f64, f64)> {
+        self.start_of(i, false)
+    }
+
+    /// [`Self::solved_start`], or where sample i's own solve would have started if it
+    /// has not been solved. So a start is handed on over the steps in which no run read
+    /// the sample: a step of the paper study runs only the lines its operation visited,
+    /// and the shifts they reach move from step to step (23 % of its solves scanned from
+    /// the centred roll without).
+    pub fn start_after(&self, i: usize) -> Option<(f64, f64, f64)> {
+        self.start_of(i, true)
+    }
+
+    fn start_of(&self, i: usize, or_own: bool) -> Option<(f64, f64, f64)> {
         let j = if self.mirrored { self.len() - 1 - i } else { i };
-        let s = self.samples.cells.get(j)?.get()?;
-        let f = self.flip();
-        let roll = if f == 1 { -s.roll_rad } else { s.roll_rad };
-        Some((roll, s.tread[1 - f].wheel_y_mm, s.tread[f].wheel_y_mm))
+        let (roll, right, left) = match self.samples.cells.get(j)?.get() {
+            Some(s) => (s.roll_rad, s.tread[1].wheel_y_mm, s.tread[0].wheel_y_mm),
+            None if or_own => self.solver()?.start(j)?,
+            None => return None,
+        };
+        Some(if self.mirrored {
+            (-roll, left, right)
+        } else {
+            (roll, right, left)
+        })
     }
 
     /// The solver of the samples not solved yet and of the flange contacts left open.

@@ -678,15 +678,18 @@ mod tests {
     #[test]
     fn reusing_wear_loads_on_the_built_in_line_moves_the_mileage_by_less_than_2_percent() {
         // The proof for the default load reuse (0.1 mm, the published value;
-        // Jendel 2002): the built-in regional line at ΔS = 1500 km, seeds 0–3, against
-        // the naive loop. Measured 2026-12-17 (seeds 0–5): +1.7 / −2.8 / +0.5 / −0.4 /
-        // +0.3 / +2.3 %, mean +0.26 ± 0.73 % (seeds 0–3: −0.26 %), 1 584–1 692 section
-        // runs instead of 3 240–3 366 (≈ 35 s instead of ≈ 70 s on one core). Single
-        // runs move by a percent or two under any small change of the physics, so the
-        // mean is what is asserted. ~4 min on 2 cores.
+        // Jendel 2002): the built-in regional line at ΔS = 1500 km, seeds 0–11, against
+        // the naive loop. Measured 2026-12-22 (model revision 11): −0.4 / −2.9 / −0.8 /
+        // −4.0 / −2.8 / +1.1 / −1.6 / −0.7 / −1.3 / −0.7 / +0.8 / +0.6 %, mean −1.05 ±
+        // 0.45 %; seeds 0–3 alone gave −1.94 % (revision 11 without its table starts) and
+        // −2.02 %, which is why the test takes twelve: single runs move by a percent or
+        // a few under any small change of the physics, so the mean is what is asserted,
+        // and four did not pin it. 2026-12-17 (revision 2, seeds 0–5): mean +0.26 ±
+        // 0.73 %, 1 584–1 692 section runs instead of 3 240–3 366. ~1 min on 2 cores.
         let line = regional_line();
-        let cases: Vec<(&[Section], f64, u64)> =
-            (0..4).map(|seed| (line.as_slice(), 1500.0, seed)).collect();
+        let cases: Vec<(&[Section], f64, u64)> = (0..12)
+            .map(|seed| (line.as_slice(), 1500.0, seed))
+            .collect();
         assert_reuse_keeps_the_mileage(&reuse_pairs(&cases), 0.4);
     }
 

@@ -105,7 +105,8 @@ fn rejected(key: String, e: &dyn std::fmt::Display) -> Invalid {
 /// near the last contact; 11 the smoothing's arc push that ends where it has stalled
 /// (`smoothing.push_stall_sweeps`), and section runs that no longer read the contacts
 /// at their ends for an energy nobody asked for (whose samples then started the next
-/// table's solves).
+/// table's solves), and table solves that start from a start handed on over the tables
+/// that did not solve their sample, or from a solved neighbour's.
 pub const MODEL_REVISION: u32 = 11;
 
 fn is_default_smoothing(s: &SmoothingSettings) -> bool {
