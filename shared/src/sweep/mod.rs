@@ -74,6 +74,18 @@ pub enum SweepError {
         stored: String,
         given: String,
     },
+    #[error(
+        "{dir}: its plan was made for physics hash {planned}, but this build gives {own} \
+         for the sweep's scenario.toml (model revision {revision}): run the workers of \
+         the build that planned the sweep (another model revision would journal samples \
+         of other physics under the plan's hash), and leave scenario.toml as it is"
+    )]
+    BuildMismatch {
+        dir: PathBuf,
+        planned: String,
+        own: String,
+        revision: u32,
+    },
     #[error("unknown built-in scenario `{0}` (built-ins: trivial)")]
     UnknownScenario(String),
     /// Boxed: a scenario error is large and sweep errors travel through every `?`.
@@ -120,10 +132,23 @@ pub enum RealizerConfig {
 /// Builds the realizer of the sweep in `dir` from its plan: the one entry point a worker
 /// uses, so adding a realizer kind changes only this function and [`RealizerConfig`].
 pub fn realizer_for(dir: &Path) -> Result<Box<dyn Realizer>, SweepError> {
-    match SweepPlan::load(dir)?.realizer {
+    let plan = SweepPlan::load(dir)?;
+    match plan.realizer {
         RealizerConfig::Trivial(t) => Ok(Box::new(t)),
         RealizerConfig::Physics => {
             let scenario = crate::scenario::Scenario::load(&dir.join(files::SCENARIO))?;
+            // The hash carries the model revision: a worker of another build (an older
+            // binary left on a node, a shard's stale copy) must not journal its samples
+            // under this plan, whose resume would then mix two models.
+            let own = scenario.physics_hash_hex()?;
+            if own != plan.scenario_hash {
+                return Err(SweepError::BuildMismatch {
+                    dir: dir.to_path_buf(),
+                    planned: plan.scenario_hash,
+                    own,
+                    revision: crate::scenario::MODEL_REVISION,
+                });
+            }
             Ok(Box::new(physics::PhysicsRealizer::new(scenario)?))
         }
     }
@@ -633,6 +658,32 @@ mod tests {
             plan_from_scenario(&sc).unwrap().scenario_hash,
             plan.scenario_hash
         );
+    }
+
+    #[test]
+    fn a_realizer_of_another_build_or_an_edited_scenario_is_refused_by_name() {
+        let dir = std::env::temp_dir().join(format!("ww-build-mismatch-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let sc = crate::scenario::Scenario::paper();
+        let mut plan = plan_from_scenario(&sc).unwrap();
+        std::fs::write(dir.join(files::SCENARIO), sc.to_toml_string().unwrap()).unwrap();
+        plan.store(&dir).unwrap();
+        assert!(realizer_for(&dir).is_ok(), "the planning build's own sweep");
+        // A plan written by a build of another model revision carries another hash.
+        let planned = plan.scenario_hash.clone();
+        plan.scenario_hash = "0123456789abcdef".into();
+        plan.store(&dir).unwrap();
+        let e = realizer_for(&dir).err().expect("refused").to_string();
+        for part in [
+            "0123456789abcdef",
+            planned.as_str(),
+            &format!("model revision {}", crate::scenario::MODEL_REVISION),
+            "scenario.toml",
+        ] {
+            assert!(e.contains(part), "{part} missing from: {e}");
+        }
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]
