@@ -507,8 +507,9 @@ impl WheelsetContactTable {
     /// [`Self::solved_start`], or where sample i's own solve would have started if it
     /// has not been solved. So a start is handed on over the steps in which no run read
     /// the sample: a step of the paper study runs only the lines its operation visited,
-    /// and the shifts they reach move from step to step (23 % of its solves scanned from
-    /// the centred roll without).
+    /// and the shifts they reach move from step to step (37 % of the solves of its seed 1
+    /// scanned from the centred roll without, 3 % with this and [`super::geometry`]'s
+    /// solved neighbours).
     pub fn start_after(&self, i: usize) -> Option<(f64, f64, f64)> {
         self.start_of(i, true)
     }

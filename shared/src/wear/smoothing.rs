@@ -13,7 +13,8 @@
 //! 3. *Pushing the chain into the profile*: wherever the worn profile is more concave
 //!    than its arc, the profile point is lifted onto the arc through its neighbours and
 //!    the material this leaves on the wheel is removed from the neighbours instead
-//!    (Gauss–Seidel sweeps until no element violates), so the step's mass stays what
+//!    (Gauss–Seidel sweeps until no element violates, or the push stalls:
+//!    `SmoothingSettings::push_stall_sweeps`), so the step's mass stays what
 //!    the wear law removed while a too-narrow band spreads. The push comes after the
 //!    spline (the paper lists it first; it repeats both) so that a round ends on the
 //!    physical constraint, which the spline alone can break again.
