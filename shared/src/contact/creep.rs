@@ -79,7 +79,8 @@ impl SaturationLaw {
         match self {
             SaturationLaw::ShenHedrickElkins => {
                 if beta <= 3.0 {
-                    1.0 - beta / 3.0 + beta * beta / 27.0
+                    // Reciprocal constants: no divisions at every wheel and step.
+                    1.0 - beta * (1.0 / 3.0) + beta * beta * (1.0 / 27.0)
                 } else {
                     1.0 / beta
                 }

@@ -28,7 +28,8 @@ pub struct TableAt<'t> {
     pub(super) beyond_mm: f64,
     pub(super) held: bool,
     pub(super) flip: usize,
-    pub(super) step_mm: f64,
+    /// 1/(the table's step), 1/mm.
+    pub(super) inv_step_mm: f64,
     /// Makes the flange contacts the samples' solves left open.
     pub(super) solver: Option<&'t dyn SampleSolver>,
 }
@@ -108,8 +109,9 @@ impl TableAt<'_> {
                 ],
             };
         }
-        let h = self.step_mm;
-        let d = |x: f64, y: f64| (y - x) / h;
+        // Products with 1/h, not quotients: six per wheelset and time step.
+        let inv_h = self.inv_step_mm;
+        let d = |x: f64, y: f64| (y - x) * inv_h;
         let (a, b) = (self.a, self.b);
         let (l, r) = (self.flip, 1 - self.flip);
         TableSlopes {
@@ -146,8 +148,14 @@ impl TableAt<'_> {
             return delta.sin_cos();
         }
         let e2 = e * e;
-        let se = e * (1.0 - e2 / 6.0 * (1.0 - e2 / 20.0 * (1.0 - e2 / 42.0)));
-        let ce = 1.0 - e2 / 2.0 * (1.0 - e2 / 12.0 * (1.0 - e2 / 30.0 * (1.0 - e2 / 56.0)));
+        // The factorials' reciprocals as constants: a quotient by a constant is a
+        // division (rounding forbids the compiler to multiply by the reciprocal), seven
+        // per call, two calls per wheelset and time step.
+        let se =
+            e * (1.0 - e2 * (1.0 / 6.0) * (1.0 - e2 * (1.0 / 20.0) * (1.0 - e2 * (1.0 / 42.0))));
+        let ce = 1.0
+            - e2 * 0.5
+                * (1.0 - e2 * (1.0 / 12.0) * (1.0 - e2 * (1.0 / 30.0) * (1.0 - e2 * (1.0 / 56.0))));
         (sk * ce + ck * se, ck * ce - sk * se)
     }
 

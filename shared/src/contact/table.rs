@@ -90,6 +90,8 @@ pub struct WheelsetContactState {
 pub struct WheelsetContactTable {
     first_shift_mm: f64,
     step_mm: f64,
+    /// 1/step_mm: the slopes of every lookup multiply by it.
+    inv_step_mm: f64,
     samples: Arc<Samples>,
     /// Reads sample n − 1 − i of `samples` for sample i, with left and right exchanged
     /// and the roll reversed (the swapped wheelset's table).
@@ -396,6 +398,7 @@ impl WheelsetContactTable {
         Ok(Self {
             first_shift_mm,
             step_mm,
+            inv_step_mm: 1.0 / step_mm,
             samples: Arc::new(Samples {
                 cells,
                 solver,
@@ -568,7 +571,7 @@ impl WheelsetContactTable {
                 beyond_mm,
                 held: true,
                 flip: self.flip(),
-                step_mm: self.step_mm,
+                inv_step_mm: self.inv_step_mm,
                 solver: self.solver(),
             }
         };
@@ -589,7 +592,7 @@ impl WheelsetContactTable {
             beyond_mm: 0.0,
             held: false,
             flip: self.flip(),
-            step_mm: self.step_mm,
+            inv_step_mm: self.inv_step_mm,
             solver: self.solver(),
         }
     }

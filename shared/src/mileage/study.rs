@@ -717,16 +717,21 @@ mod tests {
      {
         // The early stop against the step's mean wear rate (`early_stop_at_mean_rate`)
         // against each kind's own rate, the built-in regional line at ΔS = 1500 km,
-        // seeds 0–3. Measured 2026-12-21: −0.5 / +1.5 / +0.3 / +2.3 %, mean +0.9 ± 0.6 %,
-        // sampled distance 391–406 km instead of 432–489 km. ~2 min on 2 cores. The
-        // early stop decides the length of fresh runs only (a continued update samples
-        // a fixed distance), so both sides run afresh.
+        // seeds 0–11. Measured 2026-12-24 (model revision 12): +2.2 / +1.0 / +4.9 /
+        // +1.8 / +0.1 / −2.3 / +0.8 / +1.9 / −3.7 / −2.5 / −0.1 / +0.1 %, mean +0.35 ±
+        // 0.68 %, 15 % less distance sampled; seeds 0–3 alone gave +2.49 %, past the
+        // 2 % asserted (revision 11: −0.74 %; 2026-12-21 −0.5 / +1.5 / +0.3 / +2.3 %):
+        // single runs move by a few per cent under any rounding-level change, and four
+        // did not pin the mean (as for the reuse test). ~5 min on 2 cores. The early stop
+        // decides the length of fresh runs only (a continued update samples a fixed
+        // distance), so both sides run afresh.
         assert!(Study::default().mileage.early_stop_at_mean_rate);
         let mut fresh = Study::default();
         fresh.model.continued_sample_m = 0.0;
         let line = regional_line();
-        let cases: Vec<(&[Section], f64, u64)> =
-            (0..4).map(|seed| (line.as_slice(), 1500.0, seed)).collect();
+        let cases: Vec<(&[Section], f64, u64)> = (0..12)
+            .map(|seed| (line.as_slice(), 1500.0, seed))
+            .collect();
         let pairs = pairs_against(fresh, &cases, |n| n.mileage.early_stop_at_mean_rate = false);
         assert_the_mileage_is_kept(&pairs, |c| c.simulated_km, 0.08);
     }

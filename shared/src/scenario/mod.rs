@@ -106,8 +106,11 @@ fn rejected(key: String, e: &dyn std::fmt::Display) -> Invalid {
 /// (`smoothing.push_stall_sweeps`), and section runs that no longer read the contacts
 /// at their ends for an energy nobody asked for (whose samples then started the next
 /// table's solves), and table solves that start from a start handed on over the tables
-/// that did not solve their sample, or from a solved neighbour's.
-pub const MODEL_REVISION: u32 = 11;
+/// that did not solve their sample, or from a solved neighbour's; 12 the hot loops'
+/// quotients by constants and by the table and irregularity steps made products with
+/// their reciprocals (the same formulas, rounded differently in the last bit, so the
+/// realizations diverge from there).
+pub const MODEL_REVISION: u32 = 12;
 
 fn is_default_smoothing(s: &SmoothingSettings) -> bool {
     *s == SmoothingSettings::default()

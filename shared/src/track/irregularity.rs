@@ -115,6 +115,8 @@ pub enum IrregularityError {
 #[derive(Clone, Debug, PartialEq)]
 pub struct Irregularity {
     step_m: f64,
+    /// 1/step_m, 1/m.
+    inv_step_per_m: f64,
     /// Per sample at s = k·step the interpolation's knot: the left rail's lateral
     /// displacement (m, positive to the right) and slope (m per sample step), then the
     /// right rail's, side by side for the integrator's lookups.
@@ -133,7 +135,11 @@ impl Irregularity {
         let knots = (0..left_m.len())
             .map(|i| [left_m[i], ls[i], right_m[i], rs[i]])
             .collect();
-        Self { step_m, knots }
+        Self {
+            step_m,
+            inv_step_per_m: 1.0 / step_m,
+            knots,
+        }
     }
 
     /// Generates the realization for `seed` over `0 ≤ s ≤ length_m`. The same seed and
@@ -242,11 +248,11 @@ impl Irregularity {
         let u = (s_m / self.step_m).max(0.0);
         let k = (u as usize).min(n - 2);
         let t = (u - k as f64).min(1.0);
-        let h = self.step_m;
+        let inv_h = self.inv_step_per_m;
         let ([yl0, ml0, yr0, mr0], [yl1, ml1, yr1, mr1]) = (self.knots[k], self.knots[k + 1]);
         [
-            hermite(yl0, ml0, yl1, ml1, t, h),
-            hermite(yr0, mr0, yr1, mr1, t, h),
+            hermite(yl0, ml0, yl1, ml1, t, inv_h),
+            hermite(yr0, mr0, yr1, mr1, t, inv_h),
         ]
     }
 
@@ -396,9 +402,10 @@ fn central_slopes(y: &[f64]) -> Vec<f64> {
 }
 
 /// Cubic Hermite value and derivative between knots (y0, m0) and (y1, m1) at fraction
-/// t of the step h (slopes m per step).
+/// t of the step h (slopes m per step), given 1/h (a product, not a quotient: two per
+/// wheelset and time step).
 #[inline(always)] // into the processor-specific clones of a section run
-fn hermite(y0: f64, m0: f64, y1: f64, m1: f64, t: f64, h: f64) -> (f64, f64) {
+fn hermite(y0: f64, m0: f64, y1: f64, m1: f64, t: f64, inv_h: f64) -> (f64, f64) {
     let t2 = t * t;
     let t3 = t2 * t;
     let v = (2.0 * t3 - 3.0 * t2 + 1.0) * y0
@@ -409,7 +416,7 @@ fn hermite(y0: f64, m0: f64, y1: f64, m1: f64, t: f64, h: f64) -> (f64, f64) {
         + (3.0 * t2 - 4.0 * t + 1.0) * m0
         + (-6.0 * t2 + 6.0 * t) * y1
         + (3.0 * t2 - 2.0 * t) * m1;
-    (v, d / h)
+    (v, d * inv_h)
 }
 
 /// One process: sum of cosines tabulated at k·step for k = from, from + 1, … into

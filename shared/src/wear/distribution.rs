@@ -9,7 +9,7 @@
 /// Cumulative slice weight G(u) of the pressure ellipsoid, u = y/b clamped to [−1, 1].
 pub fn cumulative_slice_weight(u: f64) -> f64 {
     let u = u.clamp(-1.0, 1.0);
-    0.5 + 0.75 * (u - u * u * u / 3.0)
+    0.5 + 0.75 * (u - u * u * u * (1.0 / 3.0))
 }
 
 /// Share λ of the ellipsoid's volume between the lateral planes u1 < u2 (u = y/b).
@@ -76,9 +76,10 @@ pub fn deposit(
     // Cumulative weight at the left edge of element i; the elements' weights are the
     // differences of neighbouring edges, so each edge is evaluated once and the covered
     // share telescopes to the two outer edges.
+    let inv_h = 1.0 / h;
     let edge = |i: usize| {
         let left = y0_mm + (i as f64 - 0.5) * dy_mm;
-        cumulative_slice_weight((left - centre_mm) / h)
+        cumulative_slice_weight((left - centre_mm) * inv_h)
     };
     let g_first = edge(first);
     let covered = edge(last + 1) - g_first;
