@@ -90,7 +90,7 @@ pub struct WheelsetContactState {
 pub struct WheelsetContactTable {
     first_shift_mm: f64,
     step_mm: f64,
-    /// 1/step_mm: the slopes of every lookup multiply by it.
+    /// 1/step_mm: every lookup multiplies by it (its position and slopes).
     inv_step_mm: f64,
     samples: Arc<Samples>,
     /// Reads sample n − 1 − i of `samples` for sample i, with left and right exchanged
@@ -553,7 +553,7 @@ impl WheelsetContactTable {
     /// sample (fractional; negative below it, NaN for a NaN shift).
     #[inline(always)]
     pub fn position(&self, shift_mm: f64) -> f64 {
-        (shift_mm - self.first_shift_mm) / self.step_mm
+        (shift_mm - self.first_shift_mm) * self.inv_step_mm
     }
 
     /// What the dynamics reads of the table at `shift_mm`: the one or two samples

@@ -245,7 +245,7 @@ impl Irregularity {
     #[inline(always)]
     pub fn at(&self, s_m: f64) -> [(f64, f64); 2] {
         let n = self.knots.len();
-        let u = (s_m / self.step_m).max(0.0);
+        let u = (s_m * self.inv_step_per_m).max(0.0);
         let k = (u as usize).min(n - 2);
         let t = (u - k as f64).min(1.0);
         let inv_h = self.inv_step_per_m;

@@ -895,8 +895,9 @@ impl<'a> VehicleModel<'a> {
                     let eps = self.settings.flange_slip_regularisation_m_per_s;
                     let vabs = (vx * vx + vt * vt + eps * eps).sqrt();
                     let ff = mu * normal;
-                    let fx = -ff * vx / vabs;
-                    let ft = -ff * vt / vabs;
+                    let ff_per_v = ff / vabs;
+                    let fx = -ff_per_v * vx;
+                    let ft = -ff_per_v * vt;
                     self.force[ipsi] += -sg * bsp * fx;
                     self.force[irot] += -r_f * fx;
                     let p_fric = -(fx * vx + ft * vt);
