@@ -108,7 +108,8 @@ fn rejected(key: String, e: &dyn std::fmt::Display) -> Invalid {
 /// table's solves), and table solves that start from a start handed on over the tables
 /// that did not solve their sample, or from a solved neighbour's; 12 the hot loops'
 /// quotients by constants and by the table and irregularity steps made products with
-/// their reciprocals (the same formulas, rounded differently in the last bit, so the
+/// their reciprocals, and the flange friction's direction with one quotient by |v|
+/// instead of two (the same formulas, rounded differently in the last bit, so the
 /// realizations diverge from there).
 pub const MODEL_REVISION: u32 = 12;
 
