@@ -742,14 +742,18 @@ mod tests {
         // Load updates of 25 m each, every kind going on from its previous run on the next
         // piece of its track (`continued_sample_m`), against fresh runs from the steady
         // curving state on the kind's first stretch with the early stop (≥ 150 m), the
-        // built-in regional line at ΔS = 1500 km, seeds 0–5. Measured 2026-12-21 (model
-        // revision 7 with 25 m): −5.2 / +0.8 / +0.4 / +2.2 / +4.6 / −0.9 % (seeds 6–7:
-        // −2.0 / −0.1; mean of the eight −0.02 ± 1.03 %), 41–45 km sampled instead of
-        // 373–416 km. ~2 min on 2 cores.
+        // built-in regional line at ΔS = 1500 km, seeds 0–11. Measured 2026-12-24 (model
+        // revision 12, `simulate --line` pairs): −0.9 / −1.6 / +2.5 / +0.2 / −4.2 / −1.4 /
+        // −0.4 / −0.7 / +4.6 / +4.2 / +0.2 / −0.7 %, mean +0.16 ± 0.73 % (seeds 0–23
+        // +0.70 ± 0.49 %); its former seeds 0–5 alone −0.90 ± 0.91 %: a standard error
+        // that leaves a rounding-level change room to cross 2 % (as in the reuse and
+        // early-stop tests), so twelve. Revision 7 (2026-12-21), seeds 0–7:
+        // −0.02 ± 1.03 %, 41–45 km sampled instead of 373–416 km. ~3 min on 2 cores.
         assert_eq!(Study::default().model.continued_sample_m, 25.0);
         let line = regional_line();
-        let cases: Vec<(&[Section], f64, u64)> =
-            (0..6).map(|seed| (line.as_slice(), 1500.0, seed)).collect();
+        let cases: Vec<(&[Section], f64, u64)> = (0..12)
+            .map(|seed| (line.as_slice(), 1500.0, seed))
+            .collect();
         let pairs = pairs_against_default(&cases, |n| n.model.continued_sample_m = 0.0);
         assert_the_mileage_is_kept(&pairs, |c| c.simulated_km, 0.7);
     }
