@@ -759,6 +759,30 @@ mod tests {
     }
 
     #[test]
+    fn the_default_methods_together_move_the_mileage_on_the_built_in_line_by_less_than_2_percent() {
+        // All of the line's methods at once against the naive loop: every kind in both
+        // directions run afresh from the steady curving state at every step on its first
+        // stretch until its rate settles (`continued_sample_m` = 0), no load reused
+        // (`reuse_tolerance_mm` = 0); the built-in regional line at ΔS = 1500 km, seeds
+        // 0–11. Measured 2026-12-24 (model revision 12, `simulate --line` pairs): +1.8 /
+        // +0.0 / +0.3 / +0.1 / −0.0 / −0.8 / +1.6 / −0.5 / +1.7 / +2.5 / +1.3 / +3.0 %,
+        // mean +0.94 ± 0.36 %, at 5 % of the naive loop's 826 km simulated per run and
+        // half its section runs. Seeds 12–23 give ≈ +2.3 % and all 24 +1.62 ± 0.32 %:
+        // within the 2 %, not by much, and most of it is the naive loop's own sampling
+        // of one fixed stretch (fresh 300 m runs on consecutive stretches instead:
+        // +1.55 ± 0.61 %, README *Performance*). ~3 min on 2 cores.
+        let line = regional_line();
+        let cases: Vec<(&[Section], f64, u64)> = (0..12)
+            .map(|seed| (line.as_slice(), 1500.0, seed))
+            .collect();
+        let pairs = pairs_against_default(&cases, |n| {
+            n.model.continued_sample_m = 0.0;
+            n.mileage.reuse_tolerance_mm = 0.0;
+        });
+        assert_the_mileage_is_kept(&pairs, |c| c.simulated_km, 0.9);
+    }
+
+    #[test]
     fn a_realization_is_a_pure_function_of_scenario_stiffness_and_seed() {
         let sc = Scenario::paper();
         let mut study = Study::from_scenario(&sc).unwrap();
