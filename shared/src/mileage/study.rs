@@ -600,6 +600,13 @@ mod tests {
         assert!(mf > ms, "s_x = 5 MN/m: {mf} km vs {ms} km");
     }
 
+    /// The line in 1500 km steps with seeds 0–11: the cases of the tests that compare
+    /// the built-in line's methods (twelve, since four or six seeds left a mean that a
+    /// rounding-level change could push past 2 %).
+    fn line_seeds_0_to_11(line: &[Section]) -> Vec<(&[Section], f64, u64)> {
+        (0..12).map(|seed| (line, 1500.0, seed)).collect()
+    }
+
     /// Pairs of runs, a reference study against the default one: (relative difference
     /// of μ, cost of the reference, cost of the default) per (line, step length, seed)
     /// case, on all cores. `reference` makes the reference from the default study.
@@ -687,9 +694,7 @@ mod tests {
         // and four did not pin it. 2026-12-17 (revision 2, seeds 0–5): mean +0.26 ±
         // 0.73 %, 1 584–1 692 section runs instead of 3 240–3 366. ~1 min on 2 cores.
         let line = regional_line();
-        let cases: Vec<(&[Section], f64, u64)> = (0..12)
-            .map(|seed| (line.as_slice(), 1500.0, seed))
-            .collect();
+        let cases = line_seeds_0_to_11(&line);
         assert_reuse_keeps_the_mileage(&reuse_pairs(&cases), 0.4);
     }
 
@@ -729,9 +734,7 @@ mod tests {
         let mut fresh = Study::default();
         fresh.model.continued_sample_m = 0.0;
         let line = regional_line();
-        let cases: Vec<(&[Section], f64, u64)> = (0..12)
-            .map(|seed| (line.as_slice(), 1500.0, seed))
-            .collect();
+        let cases = line_seeds_0_to_11(&line);
         let pairs = pairs_against(fresh, &cases, |n| n.mileage.early_stop_at_mean_rate = false);
         assert_the_mileage_is_kept(&pairs, |c| c.simulated_km, 0.08);
     }
@@ -751,9 +754,7 @@ mod tests {
         // −0.02 ± 1.03 %, 41–45 km sampled instead of 373–416 km. ~3 min on 2 cores.
         assert_eq!(Study::default().model.continued_sample_m, 25.0);
         let line = regional_line();
-        let cases: Vec<(&[Section], f64, u64)> = (0..12)
-            .map(|seed| (line.as_slice(), 1500.0, seed))
-            .collect();
+        let cases = line_seeds_0_to_11(&line);
         let pairs = pairs_against_default(&cases, |n| n.model.continued_sample_m = 0.0);
         assert_the_mileage_is_kept(&pairs, |c| c.simulated_km, 0.7);
     }
@@ -772,9 +773,7 @@ mod tests {
         // of one fixed stretch (fresh 300 m runs on consecutive stretches instead:
         // +1.55 ± 0.61 %, README *Performance*). ~3 min on 2 cores.
         let line = regional_line();
-        let cases: Vec<(&[Section], f64, u64)> = (0..12)
-            .map(|seed| (line.as_slice(), 1500.0, seed))
-            .collect();
+        let cases = line_seeds_0_to_11(&line);
         let pairs = pairs_against_default(&cases, |n| {
             n.model.continued_sample_m = 0.0;
             n.mileage.reuse_tolerance_mm = 0.0;
