@@ -65,8 +65,9 @@ pub struct WearModelSettings {
     /// and −0.91 ± 0.72 % at a fifth; 12.5 m +2.34 ± 1.91 % (seeds 1–16) and
     /// +0.01 ± 0.78 %, its single runs scattering more for little more speed once the
     /// contact tables dominate. Model revision 12 (2026-12-24), the line seeds 0–23:
-    /// +1.62 ± 0.32 % against that loop, most of it the loop's own sampling of one fixed
-    /// stretch at every step (README, *What the ≤ 1 s goal for the line would cost*).
+    /// +1.62 ± 0.32 % against that loop: short pieces of track that changes from step
+    /// to step wear longer than one stretch sampled the same at every step, as the real
+    /// line's track is (README, *What the ≤ 1 s goal for the line would cost*).
     pub continued_sample_m: f64,
     /// Length of each kind's irregularity stretch for continued runs, m; default 5000 m.
     /// A run that would pass its end starts afresh at its beginning (steady state,

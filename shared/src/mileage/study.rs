@@ -769,9 +769,10 @@ mod tests {
         // +0.0 / +0.3 / +0.1 / −0.0 / −0.8 / +1.6 / −0.5 / +1.7 / +2.5 / +1.3 / +3.0 %,
         // mean +0.94 ± 0.36 %, at 5 % of the naive loop's 826 km simulated per run and
         // half its section runs. Seeds 12–23 give ≈ +2.3 % and all 24 +1.62 ± 0.32 %:
-        // within the 2 %, not by much, and most of it is the naive loop's own sampling
-        // of one fixed stretch (fresh 300 m runs on consecutive stretches instead:
-        // +1.55 ± 0.61 %, README *Performance*). ~3 min on 2 cores.
+        // within the 2 %, not by much: short pieces of changing track wear longer than
+        // one stretch sampled the same at every step (fresh 300 m runs on consecutive
+        // stretches +1.55 ± 0.61 % against the same stretch, README *Performance*).
+        // ~4 min on 2 cores.
         let line = regional_line();
         let cases = line_seeds_0_to_11(&line);
         let pairs = pairs_against_default(&cases, |n| {
