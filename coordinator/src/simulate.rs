@@ -49,12 +49,16 @@ pub struct LineArgs {
     #[arg(long)]
     pub early_stop_own_rate: bool,
     /// Distance each load update of a section kind samples, m, going on from the kind's
-    /// previous run on the next piece of its track (default 25, or the scenario's
+    /// previous run on the next piece of its track (default 12.5, or the scenario's
     /// `sweep.continued_sample_m`); 0: every update afresh from the steady curving state
-    /// on the kind's first stretch until its wear rate settles (≈ 10× the simulated
+    /// on the kind's first stretch until its wear rate settles (≈ 20× the simulated
     /// distance, as builds before 2026-12-21).
     #[arg(long)]
     pub continued_sample_m: Option<f64>,
+    /// Distance each continued load update runs unsampled on the new contact tables
+    /// before its sample, m (default 5, or the scenario's `sweep.continued_lead_in_m`).
+    #[arg(long)]
+    pub continued_lead_in_m: Option<f64>,
     /// Threads for the section runs of one wear update (default: every core this
     /// process may use). The results are bit for bit the same for any count.
     #[arg(long)]
@@ -141,6 +145,12 @@ pub fn load(source: &LineArgs, line_mode: bool) -> Result<(Study, Option<Scenari
             bail!("--continued-sample-m must be ≥ 0 m (0: fresh runs), got {sample}");
         }
         study.model.continued_sample_m = sample;
+    }
+    if let Some(lead) = source.continued_lead_in_m {
+        if !(lead.is_finite() && lead >= 0.0) {
+            bail!("--continued-lead-in-m must be ≥ 0 m, got {lead}");
+        }
+        study.model.continued_lead_in_m = lead;
     }
     study.threads = match source.threads {
         Some(0) => bail!("--threads must be ≥ 1"),

@@ -50,8 +50,8 @@ pub struct WearModelSettings {
     /// sense.
     pub torque_nm: f64,
     /// Distance each load update of a section kind samples on consecutive track, m;
-    /// default 25 m. The kind's run continues from the end state and track position of
-    /// its previous run (no steady solve, no transient), so the updates of a
+    /// default 12.5 m, after `continued_lead_in_m`. The kind's run continues from the end
+    /// state and track position of its previous run (no steady solve), so the updates of a
     /// realization sample one long irregularity realization piece after piece and the
     /// wear they sum averages over all of it (seed 1 of the paper study makes ≈ 930
     /// updates over its kinds and directions), while each update's own sampling error
@@ -67,8 +67,25 @@ pub struct WearModelSettings {
     /// contact tables dominate. Model revision 12 (2026-12-24), the line seeds 0–23:
     /// +1.62 ± 0.32 % against that loop: short pieces of track that changes from step
     /// to step wear longer than one stretch sampled the same at every step, as the real
-    /// line's track is (README, *What the ≤ 1 s goal for the line would cost*).
+    /// line's track is (README, *What the ≤ 1 s goal for the line would cost*). Model
+    /// revision 13 (2026-12-24): 12.5 m after a 5 m lead-in, the line seeds 0–23 +1.08 ±
+    /// 0.45 % against that loop (25 m without a lead-in, revision 12's default, +1.62 ±
+    /// 0.32 %; 12.5 m without one +2.50 ± 0.54 %) for a quarter less time; the paper
+    /// realizations seeds 1–32 −0.41 ± 1.59 % against revision 12 for a fifth less CPU;
+    /// load reuse on an R 400 m line moves μ by −1.04 ± 0.34 % (72 pairs; revision 12
+    /// −1.04 ± 0.27 %).
     pub continued_sample_m: f64,
+    /// Distance a continued run goes on unsampled before its sample, m; default 5 m
+    /// (0.18–0.3 s at 60–100 km/h: the wheelsets' creep-damped lateral and yaw modes,
+    /// time constants of tens of ms, settle on the new contact tables, the profiles
+    /// having moved by up to ≈ 0.2 mm since the state was saved). Measured on the
+    /// built-in line (model revision 12 physics otherwise, seeds 0–23, against the
+    /// naive loop): 25 m samples +1.62 ± 0.32 % without it, +1.30 ± 0.35 % with it;
+    /// 12.5 m samples +2.50 ± 0.54 % without, +1.08 ± 0.45 % with: what lengthened μ
+    /// with short samples was the start of each update, not the sample's length. A
+    /// kind's first run starts from the steady state with the section's transient
+    /// instead.
+    pub continued_lead_in_m: f64,
     /// Length of each kind's irregularity stretch for continued runs, m; default 5000 m.
     /// A run that would pass its end starts afresh at its beginning (steady state,
     /// transient).
@@ -95,11 +112,19 @@ impl WearModelSettings {
                 "continued_sample_m must be ≥ 0 m (0: fresh runs), got {s}"
             )));
         }
-        let longest = self.longest_continued_sample_m();
-        if self.continued() && s >= longest {
+        let lead = self.continued_lead_in_m;
+        if !(lead.is_finite() && lead >= 0.0) {
             return Err(MileageError::Input(format!(
-                "continued_sample_m = {s} m must be shorter than {longest} m (the {} m of \
-                 track each section kind continues on, less its {} m transient)",
+                "continued_lead_in_m must be ≥ 0 m (0: sample from the first metre), got \
+                 {lead}"
+            )));
+        }
+        let longest = self.longest_continued_sample_m();
+        if self.continued() && s + lead >= longest {
+            return Err(MileageError::Input(format!(
+                "continued_sample_m = {s} m with continued_lead_in_m = {lead} m must be \
+                 shorter than {longest} m (the {} m of track each section kind continues \
+                 on, less its {} m transient)",
                 self.continued_track_m, self.section.transient_m
             )));
         }
@@ -117,7 +142,8 @@ impl Default for WearModelSettings {
             wear_law: WearLawConfig::default(),
             section: SectionRunSettings::default(),
             torque_nm: -200.0,
-            continued_sample_m: 25.0,
+            continued_sample_m: 12.5,
+            continued_lead_in_m: 5.0,
             continued_track_m: 5000.0,
         }
     }
@@ -302,6 +328,7 @@ impl DynamicsWearModel {
             &section,
             self.ends.get(key),
             self.settings.continued_track_m,
+            self.settings.continued_lead_in_m,
         )
     }
 

@@ -89,6 +89,7 @@ impl Study {
         };
         model.section.dynamics = s.dynamics;
         model.continued_sample_m = s.sweep.continued_sample_m;
+        model.continued_lead_in_m = s.sweep.continued_lead_in_m;
         Ok(Self {
             vehicle: s.vehicle.clone(),
             wheel: load_profile(&s.wheel_profile(), ProfileKind::Wheel)?,
@@ -686,7 +687,10 @@ mod tests {
     fn reusing_wear_loads_on_the_built_in_line_moves_the_mileage_by_less_than_2_percent() {
         // The proof for the default load reuse (0.1 mm, the published value;
         // Jendel 2002): the built-in regional line at ΔS = 1500 km, seeds 0–11, against
-        // the naive loop. Measured 2026-12-22 (model revision 11): −0.4 / −2.9 / −0.8 /
+        // every load computed every step (`reuse_tolerance_mm` = 0). Measured 2026-12-24
+        // (model revision 13, `simulate --line` pairs): −0.9 / −0.9 / −0.0 / −0.3 / +0.9
+        // / −3.5 / −3.5 / +0.2 / −2.0 / +1.5 / −0.5 / −3.1 %, mean −1.01 ± 0.48 %.
+        // 2026-12-22 (model revision 11): −0.4 / −2.9 / −0.8 /
         // −4.0 / −2.8 / +1.1 / −1.6 / −0.7 / −1.3 / −0.7 / +0.8 / +0.6 %, mean −1.05 ±
         // 0.45 %; seeds 0–3 alone gave −1.94 % (revision 11 without its table starts) and
         // −2.02 %, which is why the test takes twelve: single runs move by a percent or
@@ -703,15 +707,20 @@ mod tests {
         // A line of one R 400 m curve (two loads per step: both hands) in steps of 190,
         // 200 and 210 km, which move the flanks ~0.05 mm each at the default
         // coefficients, so loads are held over two steps: the flanging regime where a
-        // lag would show. 24 pairs (seeds 1–8 × the three steps; 8 pairs of 200 km
-        // alone scatter by ±0.7 %). Measured 2026-12-21: holding a load while the move
-        // since it stayed under 0.1 mm lengthened μ by +1.97 ± 0.44 % (model revision 8)
-        // and +2.80 ± 0.40 % (revision 9's tables): with 25 m samples the move is the
-        // load's own sampling error, so low loads were held longer; judged by the rate
-        // before it (revision 9) −0.35 ± 0.48 % (these pairs with the built-in line's
-        // four). With fresh runs (2026-12-17) −0.50 ± 0.18 %. ~40 s on 2 cores.
+        // lag would show. 72 pairs (seeds 1–24 × the three steps). Measured 2026-12-24:
+        // model revision 13 (12.5 m samples after a 5 m lead-in) −1.04 ± 0.34 %,
+        // revision 12 (25 m, no lead-in) −1.04 ± 0.27 %. The test took seeds 1–8 until
+        // then, and their 24 pairs scatter too much for the 2 %: revision 13 gave −2.04 ±
+        // 0.46 % on seeds 1–8, +0.06 ± 0.68 % on 9–16 and −1.13 ± 0.52 % on 17–24,
+        // revision 12 −0.58 ± 0.56, −1.06 ± 0.46 and −1.48 ± 0.37 %: the same mean,
+        // drawn three times. Measured 2026-12-21: holding a load while the move since it
+        // stayed under 0.1 mm lengthened μ by +1.97 ± 0.44 % (model revision 8) and
+        // +2.80 ± 0.40 % (revision 9's tables): with 25 m samples the move is the load's
+        // own sampling error, so low loads were held longer; judged by the rate before
+        // it (revision 9) −0.35 ± 0.48 % (seeds 1–8 with the built-in line's four). With
+        // fresh runs (2026-12-17) −0.50 ± 0.18 %. ~1 min on 2 cores.
         let line = [curve(1000.0, 400.0, CurveDirection::Right)];
-        let cases: Vec<(&[Section], f64, u64)> = (1..=8)
+        let cases: Vec<(&[Section], f64, u64)> = (1..=24)
             .flat_map(|seed| [190.0, 200.0, 210.0].map(|km| (line.as_slice(), km, seed)))
             .collect();
         assert_reuse_keeps_the_mileage(&reuse_pairs(&cases), 0.25);
@@ -742,17 +751,21 @@ mod tests {
     #[test]
     fn sampling_each_update_on_consecutive_track_on_the_built_in_line_moves_the_mileage_by_less_than_2_percent()
      {
-        // Load updates of 25 m each, every kind going on from its previous run on the next
-        // piece of its track (`continued_sample_m`), against fresh runs from the steady
-        // curving state on the kind's first stretch with the early stop (≥ 150 m), the
-        // built-in regional line at ΔS = 1500 km, seeds 0–11. Measured 2026-12-24 (model
-        // revision 12, `simulate --line` pairs): −0.9 / −1.6 / +2.5 / +0.2 / −4.2 / −1.4 /
+        // Load updates of 12.5 m each after a 5 m lead-in, every kind going on from its
+        // previous run on the next piece of its track (`continued_sample_m`,
+        // `continued_lead_in_m`), against fresh runs from the steady curving state on the
+        // kind's first stretch with the early stop (≥ 150 m), the built-in regional line
+        // at ΔS = 1500 km, seeds 0–11. Measured 2026-12-24 (model revision 13,
+        // `simulate --line` pairs): −2.7 / +0.5 / +4.2 / +1.0 / −1.1 / −3.1 / −2.2 /
+        // +0.5 / +4.2 / +5.9 / −1.7 / −2.8 %, mean +0.22 ± 0.89 %. Revision 12 (25 m
+        // updates without a lead-in): −0.9 / −1.6 / +2.5 / +0.2 / −4.2 / −1.4 /
         // −0.4 / −0.7 / +4.6 / +4.2 / +0.2 / −0.7 %, mean +0.16 ± 0.73 % (seeds 0–23
         // +0.70 ± 0.49 %); its former seeds 0–5 alone −0.90 ± 0.91 %: a standard error
         // that leaves a rounding-level change room to cross 2 % (as in the reuse and
         // early-stop tests), so twelve. Revision 7 (2026-12-21), seeds 0–7:
         // −0.02 ± 1.03 %, 41–45 km sampled instead of 373–416 km. ~3 min on 2 cores.
-        assert_eq!(Study::default().model.continued_sample_m, 25.0);
+        assert_eq!(Study::default().model.continued_sample_m, 12.5);
+        assert_eq!(Study::default().model.continued_lead_in_m, 5.0);
         let line = regional_line();
         let cases = line_seeds_0_to_11(&line);
         let pairs = pairs_against_default(&cases, |n| n.model.continued_sample_m = 0.0);
@@ -765,14 +778,16 @@ mod tests {
         // directions run afresh from the steady curving state at every step on its first
         // stretch until its rate settles (`continued_sample_m` = 0), no load reused
         // (`reuse_tolerance_mm` = 0); the built-in regional line at ΔS = 1500 km, seeds
-        // 0–11. Measured 2026-12-24 (model revision 12, `simulate --line` pairs): +1.8 /
-        // +0.0 / +0.3 / +0.1 / −0.0 / −0.8 / +1.6 / −0.5 / +1.7 / +2.5 / +1.3 / +3.0 %,
-        // mean +0.94 ± 0.36 %, at 5 % of the naive loop's 826 km simulated per run and
-        // half its section runs. Seeds 12–23 give ≈ +2.3 % and all 24 +1.62 ± 0.32 %:
-        // within the 2 %, not by much: short pieces of changing track wear longer than
-        // one stretch sampled the same at every step (fresh 300 m runs on consecutive
-        // stretches +1.55 ± 0.61 % against the same stretch, README *Performance*).
-        // ~4 min on 2 cores.
+        // 0–11. Measured 2026-12-24 (model revision 13, 12.5 m updates after a 5 m
+        // lead-in, `simulate --line` pairs): −0.0 / +2.3 / +1.9 / +0.9 / +3.2 / −2.6 /
+        // −0.2 / +0.8 / +1.3 / +4.2 / −0.5 / +0.8 %, mean +0.99 ± 0.52 % (all 24 seeds
+        // +1.08 ± 0.45 %). Revision 12 (25 m updates without a lead-in): +1.8 / +0.0 /
+        // +0.3 / +0.1 / −0.0 / −0.8 / +1.6 / −0.5 / +1.7 / +2.5 / +1.3 / +3.0 %, mean
+        // +0.94 ± 0.36 %, at 5 % of the naive loop's 826 km simulated per run and half
+        // its section runs; seeds 12–23 ≈ +2.3 % and all 24 +1.62 ± 0.32 %: short pieces
+        // of changing track wear longer than one stretch sampled the same at every step
+        // (fresh 300 m runs on consecutive stretches +1.55 ± 0.61 % against the same
+        // stretch, README *Performance*). ~4 min on 2 cores.
         let line = regional_line();
         let cases = line_seeds_0_to_11(&line);
         let pairs = pairs_against_default(&cases, |n| {

@@ -110,8 +110,9 @@ fn rejected(key: String, e: &dyn std::fmt::Display) -> Invalid {
 /// quotients by constants and by the table and irregularity steps made products with
 /// their reciprocals, and the flange friction's direction with one quotient by |v|
 /// instead of two (the same formulas, rounded differently in the last bit, so the
-/// realizations diverge from there).
-pub const MODEL_REVISION: u32 = 12;
+/// realizations diverge from there); 13 the load updates sampling 12.5 m each after a
+/// 5 m lead-in (`sweep.continued_sample_m`, `sweep.continued_lead_in_m`).
+pub const MODEL_REVISION: u32 = 13;
 
 fn is_default_smoothing(s: &SmoothingSettings) -> bool {
     *s == SmoothingSettings::default()
@@ -509,6 +510,11 @@ impl Scenario {
                 "continued_sample_m",
                 sweep.continued_sample_m,
                 defaults.continued_sample_m,
+            ),
+            (
+                "continued_lead_in_m",
+                sweep.continued_lead_in_m,
+                defaults.continued_lead_in_m,
             ),
         ] {
             if value == default {

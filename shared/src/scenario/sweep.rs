@@ -82,7 +82,7 @@ pub struct SweepSpec {
     #[serde(default = "default_true", skip_serializing_if = "is_true")]
     pub early_stop_at_mean_rate: bool,
     /// Distance each load update of a section kind samples, m, continuing the kind's
-    /// previous run on the next piece of its track (default 25 m, see
+    /// previous run on the next piece of its track (default 12.5 m, see
     /// `WearModelSettings::continued_sample_m`); 0: every update runs afresh from the
     /// steady curving state with the early stop, as builds before 2026-12-21 (model
     /// revision 5) did.
@@ -91,6 +91,13 @@ pub struct SweepSpec {
         skip_serializing_if = "is_default_continued_sample"
     )]
     pub continued_sample_m: f64,
+    /// Distance a continued load update runs unsampled before its sample, m (default
+    /// 5 m, see `WearModelSettings::continued_lead_in_m`).
+    #[serde(
+        default = "default_continued_lead_in_m",
+        skip_serializing_if = "is_default_continued_lead_in"
+    )]
+    pub continued_lead_in_m: f64,
     /// Safety cap on a realization's distance, km (issue 4: 2 000 000 km).
     #[serde(default = "default_distance_cap_km")]
     pub distance_cap_km: f64,
@@ -135,6 +142,13 @@ fn default_continued_sample_m() -> f64 {
 // Absent and the default are the same scenario (and hash).
 fn is_default_continued_sample(x: &f64) -> bool {
     *x == default_continued_sample_m()
+}
+fn default_continued_lead_in_m() -> f64 {
+    crate::mileage::WearModelSettings::default().continued_lead_in_m
+}
+// Absent and the default are the same scenario (and hash).
+fn is_default_continued_lead_in(x: &f64) -> bool {
+    *x == default_continued_lead_in_m()
 }
 fn default_true() -> bool {
     true
@@ -182,6 +196,7 @@ impl Default for SweepSpec {
             reuse_tolerance_mm: default_reuse_tolerance_mm(),
             early_stop_at_mean_rate: true,
             continued_sample_m: default_continued_sample_m(),
+            continued_lead_in_m: default_continued_lead_in_m(),
             distance_cap_km: default_distance_cap_km(),
             seeds: default_seeds(),
             first_seed: 0,
@@ -234,6 +249,11 @@ impl SweepSpec {
                 self.continued_sample_m,
                 "the distance a load update samples on consecutive track (0: fresh runs)",
             ),
+            (
+                "sweep.continued_lead_in_m",
+                self.continued_lead_in_m,
+                "the distance a continued load update runs before its sample",
+            ),
         ] {
             if !value.is_finite() {
                 return Err(Invalid::new(key, Problem::NotFinite { value }));
@@ -243,14 +263,16 @@ impl SweepSpec {
             }
         }
         let longest = crate::mileage::WearModelSettings::default().longest_continued_sample_m();
-        if self.continued_sample_m >= longest {
+        let continued = self.continued_sample_m + self.continued_lead_in_m;
+        if self.continued_sample_m > 0.0 && continued >= longest {
             return Err(Invalid::new(
                 "sweep.continued_sample_m",
                 Problem::Rejected {
                     reason: format!(
-                        "{} m is not shorter than the {longest} m of track a section kind \
-                         continues on (after its first run's transient)",
-                        self.continued_sample_m
+                        "{} m (with the {} m lead-in, sweep.continued_lead_in_m) is not \
+                         shorter than the {longest} m of track a section kind continues on \
+                         (after its first run's transient)",
+                        self.continued_sample_m, self.continued_lead_in_m
                     ),
                 },
             ));

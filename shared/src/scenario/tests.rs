@@ -792,7 +792,7 @@ fn the_continued_sample_is_read_its_default_implied_and_a_negative_one_rejected(
     let line = "# continued_sample_m = 0.0 ";
     let paper = Scenario::paper();
     let default = crate::mileage::WearModelSettings::default().continued_sample_m;
-    assert_eq!(default, 25.0);
+    assert_eq!(default, 12.5);
     assert_eq!(paper.sweep.continued_sample_m, default);
     let fresh =
         Scenario::from_toml_str(&edited(line, "continued_sample_m = 0.0 "), "p.toml").unwrap();
@@ -806,10 +806,10 @@ fn the_continued_sample_is_read_its_default_implied_and_a_negative_one_rejected(
     assert_eq!(study.model.continued_sample_m, 80.0);
     // Writing the default is the same scenario; `scenario show --full` prints it.
     let same =
-        Scenario::from_toml_str(&edited(line, "continued_sample_m = 25.0 "), "p.toml").unwrap();
+        Scenario::from_toml_str(&edited(line, "continued_sample_m = 12.5 "), "p.toml").unwrap();
     assert_eq!(same.hash_hex().unwrap(), paper.hash_hex().unwrap());
     let full = paper.to_full_toml_string().unwrap();
-    assert!(full.contains("\ncontinued_sample_m = 25.0\n"), "{full}");
+    assert!(full.contains("\ncontinued_sample_m = 12.5\n"), "{full}");
     assert_eq!(
         Scenario::from_toml_str(&full, "full.toml")
             .unwrap()
@@ -823,4 +823,28 @@ fn the_continued_sample_is_read_its_default_implied_and_a_negative_one_rejected(
     assert_names(&e, &["sweep.continued_sample_m", "-5", "negative"]);
     let e = error_of(&edited(line, "continued_sample_m = 6000.0 "));
     assert_names(&e, &["sweep.continued_sample_m", "6000", "4970"]);
+}
+
+#[test]
+fn the_continued_lead_in_is_read_its_default_implied_and_a_bad_one_rejected() {
+    let line = "# continued_lead_in_m = 0.0 ";
+    let paper = Scenario::paper();
+    let default = crate::mileage::WearModelSettings::default().continued_lead_in_m;
+    assert_eq!(default, 5.0);
+    assert_eq!(paper.sweep.continued_lead_in_m, default);
+    let none =
+        Scenario::from_toml_str(&edited(line, "continued_lead_in_m = 0.0 "), "p.toml").unwrap();
+    let study = crate::mileage::study::Study::from_scenario(&none).unwrap();
+    assert_eq!(study.model.continued_lead_in_m, 0.0);
+    assert_ne!(none.hash_hex().unwrap(), paper.hash_hex().unwrap());
+    let same =
+        Scenario::from_toml_str(&edited(line, "continued_lead_in_m = 5.0 "), "p.toml").unwrap();
+    assert_eq!(same.hash_hex().unwrap(), paper.hash_hex().unwrap());
+    let full = paper.to_full_toml_string().unwrap();
+    assert!(full.contains("\ncontinued_lead_in_m = 5.0\n"), "{full}");
+    let e = error_of(&edited(line, "continued_lead_in_m = -2.0 "));
+    assert_names(&e, &["sweep.continued_lead_in_m", "-2", "negative"]);
+    // The lead-in and the sample together must fit on the kind's track.
+    let e = error_of(&edited(line, "continued_lead_in_m = 4960.0 "));
+    assert_names(&e, &["sweep.continued_sample_m", "4960", "4970"]);
 }

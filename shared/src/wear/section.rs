@@ -281,15 +281,17 @@ pub fn run_section(
 }
 
 /// Runs one section on a stretch of `track_m` metres of the kind's irregularity,
-/// continuing `from` a previous run (same kind: its end state and track position, no
-/// transient) where the stretch has room for this run, else starting at its beginning
-/// as [`run_section`] does. Consecutive continued runs sample consecutive pieces of one
+/// continuing `from` a previous run (same kind: its end state and track position) where
+/// the stretch has room for this run, else starting at its beginning as [`run_section`]
+/// does. A continued run first runs `lead_in_m` unsampled, on the new contact tables,
+/// then samples. Consecutive continued runs sample consecutive pieces of one
 /// irregularity realization, so their loads average over the whole stretch.
 pub fn run_section_on_track(
     input: &SectionInput<'_>,
     settings: &SectionRunSettings,
     from: Option<&Continuation>,
     track_m: f64,
+    lead_in_m: f64,
 ) -> Result<SectionRun, SectionError> {
     if !(track_m.is_finite() && track_m > settings.transient_m + settings.distance_m) {
         return Err(SectionError::BadSetting {
@@ -297,11 +299,17 @@ pub fn run_section_on_track(
             value: track_m,
         });
     }
+    if !(lead_in_m.is_finite() && lead_in_m >= 0.0) {
+        return Err(SectionError::BadSetting {
+            field: "continued_lead_in_m",
+            value: lead_in_m,
+        });
+    }
     check_settings(input, settings)?;
     let s0 = rear_offset_m(input);
     match from {
-        Some(c) if c.s_m + settings.distance_m <= track_m + s0 => {
-            run_on_stretch(input, settings, track_m, Some(&c.state), c.s_m, 0.0)
+        Some(c) if c.s_m + lead_in_m + settings.distance_m <= track_m + s0 => {
+            run_on_stretch(input, settings, track_m, Some(&c.state), c.s_m, lead_in_m)
         }
         _ => run_on_stretch(input, settings, track_m, None, s0, settings.transient_m),
     }
@@ -783,14 +791,14 @@ mod tests {
         let input = input_of(&section, &t, &vehicle, 3);
         let mut settings = fixed_distance(200.0);
         settings.dynamics.jacobian_refresh_s = 0.0;
-        let whole = run_section_on_track(&input, &settings, None, 1000.0).unwrap();
+        let whole = run_section_on_track(&input, &settings, None, 1000.0, 0.0).unwrap();
         settings.distance_m = 100.0;
-        let first = run_section_on_track(&input, &settings, None, 1000.0).unwrap();
+        let first = run_section_on_track(&input, &settings, None, 1000.0, 0.0).unwrap();
         let from = Continuation {
             state: first.end_state.clone(),
             s_m: first.end_s_m,
         };
-        let second = run_section_on_track(&input, &settings, Some(&from), 1000.0).unwrap();
+        let second = run_section_on_track(&input, &settings, Some(&from), 1000.0, 0.0).unwrap();
         assert_eq!(first.sampled_m + second.sampled_m, whole.sampled_m);
         assert_eq!(second.end_s_m, whole.end_s_m);
         let mut diff = 0.0;
@@ -813,11 +821,35 @@ mod tests {
             state: second.end_state.clone(),
             s_m: 950.0,
         };
-        let again = run_section_on_track(&input, &settings, Some(&late), 1000.0).unwrap();
+        let again = run_section_on_track(&input, &settings, Some(&late), 1000.0, 0.0).unwrap();
         assert_eq!(again, first);
         // A stretch too short for the run is a settings error naming the field.
-        let short = run_section_on_track(&input, &settings, None, 120.0).unwrap_err();
+        let short = run_section_on_track(&input, &settings, None, 120.0, 0.0).unwrap_err();
         assert!(short.to_string().contains("continued_track_m"), "{short}");
+        // A lead-in runs unsampled first: the run with 100 m of it samples what the second
+        // of two plain continued runs samples (a new model for each run, as above), and
+        // ends where that one ends.
+        let led = run_section_on_track(&input, &settings, Some(&from), 1000.0, 100.0).unwrap();
+        let after = Continuation {
+            state: second.end_state.clone(),
+            s_m: second.end_s_m,
+        };
+        let third = run_section_on_track(&input, &settings, Some(&after), 1000.0, 0.0).unwrap();
+        assert_eq!(led.sampled_m, third.sampled_m);
+        assert_eq!(led.end_s_m, third.end_s_m);
+        let (mut diff, mut total) = (0.0, 0.0);
+        for (a, b) in led.load.wear_mg_per_m.iter().zip(&third.load.wear_mg_per_m) {
+            for (x, y) in a.iter().zip(b) {
+                diff += (x - y).abs();
+                total += y;
+            }
+        }
+        assert!(total > 0.0);
+        assert!(diff <= 1e-9 * total, "relative difference {}", diff / total);
+        for bad in [-1.0, f64::NAN] {
+            let e = run_section_on_track(&input, &settings, Some(&from), 1000.0, bad).unwrap_err();
+            assert!(e.to_string().contains("continued_lead_in_m"), "{e}");
+        }
     }
 
     /// The processor-specific clone of the integration ([`crate::cpu::fastest`]) gives
