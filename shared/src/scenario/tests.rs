@@ -15,6 +15,14 @@ fn edited(from: &str, to: &str) -> String {
     PAPER_TOML.replacen(from, to, 1)
 }
 
+/// [`edited`], parsed (it must be valid).
+fn edited_scenario(from: &str, to: &str) -> Scenario {
+    match Scenario::from_toml_str(&edited(from, to), "paper.toml") {
+        Ok(s) => s,
+        Err(e) => panic!("`{from}` → `{to}`: {e}"),
+    }
+}
+
 fn error_of(text: &str) -> String {
     match Scenario::from_toml_str(text, "paper.toml") {
         Ok(_) => panic!("accepted an invalid scenario"),
@@ -115,7 +123,7 @@ fn any_change_of_content_changes_the_hash_but_seeds_leave_the_physics_hash() {
     )
     .unwrap();
     assert_ne!(changed.hash_hex().unwrap(), s.hash_hex().unwrap());
-    let more_seeds = Scenario::from_toml_str(&edited("seeds = 2 ", "seeds = 8 "), "p").unwrap();
+    let more_seeds = edited_scenario("seeds = 2 ", "seeds = 8 ");
     assert_ne!(more_seeds.hash_hex().unwrap(), s.hash_hex().unwrap());
     assert_eq!(
         more_seeds.physics_hash_hex().unwrap(),
@@ -530,13 +538,11 @@ fn a_wear_depth_bound_per_update_is_read_and_a_negative_one_rejected() {
 #[test]
 fn an_update_error_tolerance_is_read_and_a_negative_one_rejected() {
     let line = "# update_tolerance_mm = 0.01 ";
-    let s = Scenario::from_toml_str(&edited(line, "update_tolerance_mm = 0.01 "), "paper.toml")
-        .unwrap();
+    let s = edited_scenario(line, "update_tolerance_mm = 0.01 ");
     let study = crate::mileage::study::Study::from_scenario(&s).unwrap();
     assert_eq!(study.mileage.update_tolerance_mm, 0.01);
     assert_eq!(Scenario::paper().sweep.update_tolerance_mm, 0.0);
-    let off =
-        Scenario::from_toml_str(&edited(line, "update_tolerance_mm = 0.0 "), "paper.toml").unwrap();
+    let off = edited_scenario(line, "update_tolerance_mm = 0.0 ");
     assert_eq!(
         off.hash_hex().unwrap(),
         Scenario::paper().hash_hex().unwrap()
@@ -548,8 +554,7 @@ fn an_update_error_tolerance_is_read_and_a_negative_one_rejected() {
 #[test]
 fn a_load_reuse_tolerance_is_read_and_a_negative_one_rejected() {
     let line = "# reuse_tolerance_mm = 0.0 ";
-    let s =
-        Scenario::from_toml_str(&edited(line, "reuse_tolerance_mm = 0.05 "), "paper.toml").unwrap();
+    let s = edited_scenario(line, "reuse_tolerance_mm = 0.05 ");
     let study = crate::mileage::study::Study::from_scenario(&s).unwrap();
     assert_eq!(study.mileage.reuse_tolerance_mm, 0.05);
     assert_ne!(s.hash_hex().unwrap(), Scenario::paper().hash_hex().unwrap());
@@ -584,8 +589,7 @@ fn a_load_reuse_tolerance_is_read_and_a_negative_one_rejected() {
     let own = s.to_full_toml_string().unwrap();
     assert_eq!(own.matches("reuse_tolerance_mm").count(), 1, "{own}");
     // 0 is the naive loop, allowed.
-    let naive =
-        Scenario::from_toml_str(&edited(line, "reuse_tolerance_mm = 0.0 "), "paper.toml").unwrap();
+    let naive = edited_scenario(line, "reuse_tolerance_mm = 0.0 ");
     assert_eq!(
         crate::mileage::study::Study::from_scenario(&naive)
             .unwrap()
@@ -756,8 +760,7 @@ fn a_contact_table_is_read_and_checked_and_left_out_of_the_hash_at_its_defaults(
 #[test]
 fn the_early_stop_against_the_mean_rate_can_be_switched_off_and_is_the_default() {
     let line = "# early_stop_at_mean_rate = false ";
-    let off = Scenario::from_toml_str(&edited(line, "early_stop_at_mean_rate = false "), "p.toml")
-        .unwrap();
+    let off = edited_scenario(line, "early_stop_at_mean_rate = false ");
     let study = crate::mileage::study::Study::from_scenario(&off).unwrap();
     assert!(!study.mileage.early_stop_at_mean_rate);
     assert_ne!(
@@ -773,8 +776,7 @@ fn the_early_stop_against_the_mean_rate_can_be_switched_off_and_is_the_default()
             .early_stop_at_mean_rate
     );
     // Writing the default is the same scenario; `scenario show --full` prints it.
-    let on = Scenario::from_toml_str(&edited(line, "early_stop_at_mean_rate = true "), "p.toml")
-        .unwrap();
+    let on = edited_scenario(line, "early_stop_at_mean_rate = true ");
     assert_eq!(on.hash_hex().unwrap(), paper.hash_hex().unwrap());
     let full = paper.to_full_toml_string().unwrap();
     assert!(
@@ -794,19 +796,16 @@ fn the_continued_sample_is_read_its_default_implied_and_a_negative_one_rejected(
     let default = crate::mileage::WearModelSettings::default().continued_sample_m;
     assert_eq!(default, 12.5);
     assert_eq!(paper.sweep.continued_sample_m, default);
-    let fresh =
-        Scenario::from_toml_str(&edited(line, "continued_sample_m = 0.0 "), "p.toml").unwrap();
+    let fresh = edited_scenario(line, "continued_sample_m = 0.0 ");
     let study = crate::mileage::study::Study::from_scenario(&fresh).unwrap();
     assert_eq!(study.model.continued_sample_m, 0.0);
     assert!(!study.model.continued());
     assert_ne!(fresh.hash_hex().unwrap(), paper.hash_hex().unwrap());
-    let longer =
-        Scenario::from_toml_str(&edited(line, "continued_sample_m = 80.0 "), "p.toml").unwrap();
+    let longer = edited_scenario(line, "continued_sample_m = 80.0 ");
     let study = crate::mileage::study::Study::from_scenario(&longer).unwrap();
     assert_eq!(study.model.continued_sample_m, 80.0);
     // Writing the default is the same scenario; `scenario show --full` prints it.
-    let same =
-        Scenario::from_toml_str(&edited(line, "continued_sample_m = 12.5 "), "p.toml").unwrap();
+    let same = edited_scenario(line, "continued_sample_m = 12.5 ");
     assert_eq!(same.hash_hex().unwrap(), paper.hash_hex().unwrap());
     let full = paper.to_full_toml_string().unwrap();
     assert!(full.contains("\ncontinued_sample_m = 12.5\n"), "{full}");
@@ -832,13 +831,11 @@ fn the_continued_lead_in_is_read_its_default_implied_and_a_bad_one_rejected() {
     let default = crate::mileage::WearModelSettings::default().continued_lead_in_m;
     assert_eq!(default, 5.0);
     assert_eq!(paper.sweep.continued_lead_in_m, default);
-    let none =
-        Scenario::from_toml_str(&edited(line, "continued_lead_in_m = 0.0 "), "p.toml").unwrap();
+    let none = edited_scenario(line, "continued_lead_in_m = 0.0 ");
     let study = crate::mileage::study::Study::from_scenario(&none).unwrap();
     assert_eq!(study.model.continued_lead_in_m, 0.0);
     assert_ne!(none.hash_hex().unwrap(), paper.hash_hex().unwrap());
-    let same =
-        Scenario::from_toml_str(&edited(line, "continued_lead_in_m = 5.0 "), "p.toml").unwrap();
+    let same = edited_scenario(line, "continued_lead_in_m = 5.0 ");
     assert_eq!(same.hash_hex().unwrap(), paper.hash_hex().unwrap());
     let full = paper.to_full_toml_string().unwrap();
     assert!(full.contains("\ncontinued_lead_in_m = 5.0\n"), "{full}");
