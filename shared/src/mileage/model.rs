@@ -67,13 +67,13 @@ pub struct WearModelSettings {
     /// contact tables dominate. Model revision 12 (2026-12-24), the line seeds 0–23:
     /// +1.62 ± 0.32 % against that loop: short pieces of track that changes from step
     /// to step wear longer than one stretch sampled the same at every step, as the real
-    /// line's track is (README, *What the ≤ 1 s goal for the line would cost*). Model
-    /// revision 13 (2026-12-24): 12.5 m after a 5 m lead-in, the line seeds 0–23 +1.08 ±
-    /// 0.45 % against that loop (25 m without a lead-in, revision 12's default, +1.62 ±
-    /// 0.32 %; 12.5 m without one +2.50 ± 0.54 %) for a quarter less time; the paper
-    /// realizations seeds 1–32 −0.41 ± 1.59 % against revision 12 for a fifth less CPU;
-    /// load reuse on an R 400 m line moves μ by −1.04 ± 0.34 % (72 pairs; revision 12
-    /// −1.04 ± 0.27 %).
+    /// line's track is (docs/measurements.md, *What the ≤ 1 s goal for the line would
+    /// cost*). Model revision 13 (2026-12-24): 12.5 m after a 5 m lead-in, the line seeds
+    /// 0–23 +1.08 ± 0.45 % against that loop (25 m without a lead-in, revision 12's
+    /// default, +1.62 ± 0.32 %; 12.5 m without one +2.50 ± 0.54 %) for a quarter less
+    /// time; the paper realizations seeds 1–32 −0.41 ± 1.59 % against revision 12 for a
+    /// fifth less CPU; load reuse on an R 400 m line moves μ by −1.04 ± 0.34 % (72 pairs;
+    /// revision 12 −1.04 ± 0.27 %).
     pub continued_sample_m: f64,
     /// Distance a continued run goes on unsampled before its sample, m; default 5 m
     /// (0.18–0.3 s at 60–100 km/h: the wheelsets' creep-damped lateral and yaw modes,

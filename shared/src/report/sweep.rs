@@ -310,11 +310,11 @@ fn coarse_updates_note(scenario: &Scenario) -> Option<String> {
         "Numerics: the realizations wore their profiles in {how}, without error control. \
          With the {spline} mm smoothing spline, updates deeper than {fine} mm along the \
          profile normal can leave μ short of the value that shorter updates converge to \
-         ({measured}; README, \"Smoothing length\" and \"Step size matters on tight \
-         curves\"). `wheelwear simulate --scenario FILE --seed K` prints how deep a \
-         realization's updates went; before reading an optimum off these maps, check it \
-         with a shorter sweep.wear_step_km, sweep.update_tolerance_mm = 0.01 or \
-         sweep.max_update_depth_mm = 0.1."
+         ({measured}; docs/measurements.md, \"Smoothing length\" and \"Step size \
+         matters on tight curves\"). `wheelwear simulate --scenario FILE --seed K` \
+         prints how deep a realization's updates went; before reading an optimum off \
+         these maps, check it with a shorter sweep.wear_step_km, \
+         sweep.update_tolerance_mm = 0.01 or sweep.max_update_depth_mm = 0.1."
     ))
 }
 
