@@ -757,6 +757,16 @@ fn a_contact_table_is_read_and_checked_and_left_out_of_the_hash_at_its_defaults(
     assert_table_rejects("contact", &cases, "conformal_share");
 }
 
+/// Writing a `[sweep]` key's default in place of its commented line (`line`) of the
+/// paper scenario gives the same scenario, and `scenario show --full` prints it.
+fn assert_default_is_implied(line: &str, key: &str, default: &str) {
+    let paper = Scenario::paper();
+    let same = edited_scenario(line, &format!("{key} = {default} "));
+    assert_eq!(same.hash_hex().unwrap(), paper.hash_hex().unwrap());
+    let full = paper.to_full_toml_string().unwrap();
+    assert!(full.contains(&format!("\n{key} = {default}\n")), "{full}");
+}
+
 #[test]
 fn the_early_stop_against_the_mean_rate_can_be_switched_off_and_is_the_default() {
     let line = "# early_stop_at_mean_rate = false ";
@@ -775,14 +785,7 @@ fn the_early_stop_against_the_mean_rate_can_be_switched_off_and_is_the_default()
             .mileage
             .early_stop_at_mean_rate
     );
-    // Writing the default is the same scenario; `scenario show --full` prints it.
-    let on = edited_scenario(line, "early_stop_at_mean_rate = true ");
-    assert_eq!(on.hash_hex().unwrap(), paper.hash_hex().unwrap());
-    let full = paper.to_full_toml_string().unwrap();
-    assert!(
-        full.contains("\nearly_stop_at_mean_rate = true\n"),
-        "{full}"
-    );
+    assert_default_is_implied(line, "early_stop_at_mean_rate", "true");
     let own = off.to_full_toml_string().unwrap();
     assert_eq!(own.matches("early_stop_at_mean_rate").count(), 1, "{own}");
     let e = error_of(&edited(line, "early_stop_at_mean_rate = 1 "));
@@ -804,11 +807,8 @@ fn the_continued_sample_is_read_its_default_implied_and_a_negative_one_rejected(
     let longer = edited_scenario(line, "continued_sample_m = 80.0 ");
     let study = crate::mileage::study::Study::from_scenario(&longer).unwrap();
     assert_eq!(study.model.continued_sample_m, 80.0);
-    // Writing the default is the same scenario; `scenario show --full` prints it.
-    let same = edited_scenario(line, "continued_sample_m = 12.5 ");
-    assert_eq!(same.hash_hex().unwrap(), paper.hash_hex().unwrap());
+    assert_default_is_implied(line, "continued_sample_m", "12.5");
     let full = paper.to_full_toml_string().unwrap();
-    assert!(full.contains("\ncontinued_sample_m = 12.5\n"), "{full}");
     assert_eq!(
         Scenario::from_toml_str(&full, "full.toml")
             .unwrap()
@@ -835,10 +835,7 @@ fn the_continued_lead_in_is_read_its_default_implied_and_a_bad_one_rejected() {
     let study = crate::mileage::study::Study::from_scenario(&none).unwrap();
     assert_eq!(study.model.continued_lead_in_m, 0.0);
     assert_ne!(none.hash_hex().unwrap(), paper.hash_hex().unwrap());
-    let same = edited_scenario(line, "continued_lead_in_m = 5.0 ");
-    assert_eq!(same.hash_hex().unwrap(), paper.hash_hex().unwrap());
-    let full = paper.to_full_toml_string().unwrap();
-    assert!(full.contains("\ncontinued_lead_in_m = 5.0\n"), "{full}");
+    assert_default_is_implied(line, "continued_lead_in_m", "5.0");
     let e = error_of(&edited(line, "continued_lead_in_m = -2.0 "));
     assert_names(&e, &["sweep.continued_lead_in_m", "-2", "negative"]);
     // The lead-in and the sample together must fit on the kind's track.
