@@ -3,7 +3,8 @@
 //! The release build targets every x86-64 processor, so the time integration would
 //! run on SSE2 alone. [`fastest`] runs a closure compiled again with AVX2 and FMA where
 //! the processor has them (detected once, then a cached flag), which took 7–10 % off a
-//! realization of the paper study and 8 % off the regional line (README, Performance).
+//! realization of the paper study and 8 % off the regional line (docs/measurements.md,
+//! *Processor-specific clone of the time integration*).
 //! The clones give the same bits as the portable code: Rust
 //! contracts no `a·b + c` into a fused multiply-add and reorders no floating-point sum,
 //! whatever the target features, so only the choice of instructions differs.

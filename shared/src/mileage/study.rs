@@ -787,7 +787,8 @@ mod tests {
         // its section runs; seeds 12–23 ≈ +2.3 % and all 24 +1.62 ± 0.32 %: short pieces
         // of changing track wear longer than one stretch sampled the same at every step
         // (fresh 300 m runs on consecutive stretches +1.55 ± 0.61 % against the same
-        // stretch, README *Performance*). ~4 min on 2 cores.
+        // stretch, docs/measurements.md *What the ≤ 1 s goal for the line would cost*).
+        // ~4 min on 2 cores.
         let line = regional_line();
         let cases = line_seeds_0_to_11(&line);
         let pairs = pairs_against_default(&cases, |n| {
