@@ -1151,7 +1151,10 @@ impl Solver {
                 })
         };
         match near {
-            Some(y) => {
+            // A start handed on from another profile's table can lie beyond this one's
+            // tread part (wear moves the tread-to-flange split outwards), where the
+            // bracket around it would be empty.
+            Some(y) if y + dy >= w.tread_lo && y - dy <= w.tread_hi => {
                 // A minimum that the search near the last one finds only on its
                 // bracket's edge lies farther off (the contact point runs over a node's
                 // spacing between two rolls): scan for it instead of following it a
@@ -1161,7 +1164,7 @@ impl Solver {
                 let on_edge = (found.0 == a && a > w.tread_lo) || (found.0 == b && b < w.tread_hi);
                 if on_edge { scan() } else { Some(found) }
             }
-            None => scan(),
+            _ => scan(),
         }
     }
 
@@ -2080,6 +2083,51 @@ mod tests {
             );
             assert!((x - want).abs() < 6e-7, "case {k}: {x} vs {want}");
             assert!(count.get() <= most, "case {k}: {} evaluations", count.get());
+        }
+    }
+
+    #[test]
+    fn a_start_beyond_the_tread_part_solves_as_a_scan_does() {
+        // A start handed on from a table of other profiles: contact points a node's
+        // spacing or more outside this wheel's tread part (found on a worn wheel of
+        // paper realization 1 whose split had moved 1 mm outwards; the bracket around
+        // such a point was empty and the search panicked).
+        let w = Profile::s1002();
+        let settings = TableSettings::default();
+        let rails =
+            TrackRails::new(&Profile::uic60(), &TrackGeometry::default(), &settings).unwrap();
+        let solver = Solver::new(&w, &w, rails, &Material::default(), &settings);
+        let dy = w.dy_mm();
+        for shift in [0.0, 3.0, 6.0] {
+            let scanned = solver.solve(shift, Start::Roll(0.0)).unwrap();
+            for (right, left) in [
+                (
+                    solver.right.tread_lo - 1.5 * dy,
+                    solver.left.tread_lo - 1.5 * dy,
+                ),
+                (
+                    solver.right.tread_hi + 2.0 * dy,
+                    solver.left.tread_hi + 2.0 * dy,
+                ),
+            ] {
+                let near = solver.solve(shift, Start::Near(0.0, right, left)).unwrap();
+                // Both end on the roll iteration's tolerance, from different first
+                // iterates.
+                assert!(
+                    (near.roll_rad - scanned.roll_rad).abs() < 1e-9,
+                    "shift {shift}: roll {} against {}",
+                    near.roll_rad,
+                    scanned.roll_rad
+                );
+                for (a, b) in [(&near.right, &scanned.right), (&near.left, &scanned.left)] {
+                    assert!(
+                        (a.wheel_y_mm - b.wheel_y_mm).abs() < 1e-6,
+                        "shift {shift}: contact at {} against {}",
+                        a.wheel_y_mm,
+                        b.wheel_y_mm
+                    );
+                }
+            }
         }
     }
 
