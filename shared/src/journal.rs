@@ -230,12 +230,10 @@ impl JournalWriter {
 mod tests {
     use super::*;
 
-    fn scratch(name: &str) -> PathBuf {
-        let dir =
-            std::env::temp_dir().join(format!("wheelwear-journal-{}-{name}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).unwrap();
-        dir.join("journal.bin")
+    /// A journal path in a fresh directory, removed when the guard drops.
+    fn scratch(name: &str) -> (tempfile::TempDir, PathBuf) {
+        let (dir, path) = crate::scratch::scratch_dir(&format!("journal-{name}"));
+        (dir, path.join("journal.bin"))
     }
 
     fn write(path: &Path, records: &[(u64, String)]) {
@@ -252,7 +250,7 @@ mod tests {
 
     #[test]
     fn appended_records_read_back_in_order() {
-        let path = scratch("order");
+        let (_dir, path) = scratch("order");
         write(&path, &records());
         let c = read::<(u64, String)>(&path).unwrap();
         assert_eq!(c.records, records());
@@ -261,7 +259,7 @@ mod tests {
 
     #[test]
     fn torn_last_record_is_discarded_for_every_cut_length() {
-        let path = scratch("torn");
+        let (_dir, path) = scratch("torn");
         write(&path, &records());
         let full = std::fs::read(&path).unwrap();
         let last_frame = frame(&records()[4]).len();
@@ -275,7 +273,7 @@ mod tests {
 
     #[test]
     fn recover_truncates_the_torn_tail_so_appends_continue_cleanly() {
-        let path = scratch("recover");
+        let (_dir, path) = scratch("recover");
         write(&path, &records());
         let len = std::fs::metadata(&path).unwrap().len();
         OpenOptions::new()
@@ -296,7 +294,7 @@ mod tests {
 
     #[test]
     fn flipped_byte_in_last_record_fails_its_checksum_and_is_dropped() {
-        let path = scratch("flip-last");
+        let (_dir, path) = scratch("flip-last");
         write(&path, &records());
         let mut bytes = std::fs::read(&path).unwrap();
         let n = bytes.len();
@@ -307,7 +305,7 @@ mod tests {
 
     #[test]
     fn corruption_before_the_tail_is_an_error_not_a_silent_truncation() {
-        let path = scratch("flip-mid");
+        let (_dir, path) = scratch("flip-mid");
         write(&path, &records());
         let mut bytes = std::fs::read(&path).unwrap();
         // Last byte of the first record's payload.
@@ -322,7 +320,7 @@ mod tests {
 
     #[test]
     fn foreign_file_is_refused() {
-        let path = scratch("magic");
+        let (_dir, path) = scratch("magic");
         std::fs::write(&path, b"y_mm,z_mm\n0,0\n").unwrap();
         assert!(matches!(
             read::<(u64, String)>(&path),

@@ -15,6 +15,8 @@ pub mod profile;
 pub mod protocol;
 pub mod report;
 pub mod scenario;
+#[cfg(test)]
+mod scratch;
 pub mod stats;
 pub mod sweep;
 pub mod track;

@@ -51,11 +51,12 @@ fn spec(jobs: u64, spin_us: u64) -> SweepSpec {
     spec
 }
 
-fn scratch(name: &str) -> anyhow::Result<PathBuf> {
-    let dir = std::env::temp_dir().join(format!("wheelwear-bench-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir)?;
-    Ok(dir)
+/// A fresh sweep directory for one measurement, removed when it drops (each bench run
+/// left two behind in the system's temporary directory).
+fn scratch(name: &str) -> anyhow::Result<tempfile::TempDir> {
+    Ok(tempfile::Builder::new()
+        .prefix(&format!("wheelwear-bench-{name}-"))
+        .tempdir()?)
 }
 
 pub fn run(cmd: BenchCommand) -> anyhow::Result<()> {
@@ -78,10 +79,11 @@ pub fn run(cmd: BenchCommand) -> anyhow::Result<()> {
     let in_process_s = t.elapsed().as_secs_f64();
     assert_eq!(local.len(), jobs.len());
 
-    let dir = scratch("throughput")?;
-    plan.store(&dir)?;
+    let scratch_dir = scratch("throughput")?;
+    let dir = scratch_dir.path();
+    plan.store(dir)?;
     let t = Instant::now();
-    let report = run_plan(&dir, &plan, &run)?;
+    let report = run_plan(dir, &plan, &run)?;
     let ipc_s = t.elapsed().as_secs_f64();
     println!(
         "throughput: {} jobs of {} µs on {} workers: in-process {:.1} jobs/s ({:.3} s), iceoryx2 {:.1} jobs/s ({:.3} s), ratio {:.3} (goal ≥ 0.97)",
@@ -99,13 +101,14 @@ pub fn run(cmd: BenchCommand) -> anyhow::Result<()> {
     }
 
     let plan = spec(a.overhead_jobs, 0).plan();
-    let dir = scratch("overhead")?;
-    plan.store(&dir)?;
+    let scratch_dir = scratch("overhead")?;
+    let dir = scratch_dir.path();
+    plan.store(dir)?;
     let run1 = RunArgs {
         workers: Some(1),
         ..run
     };
-    let report = run_plan(&dir, &plan, &run1)?;
+    let report = run_plan(dir, &plan, &run1)?;
     let mut o = report.overhead_s.clone();
     o.sort_by(f64::total_cmp);
     let mean = o.iter().sum::<f64>() / o.len().max(1) as f64;

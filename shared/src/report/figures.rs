@@ -1578,7 +1578,7 @@ pub(crate) mod tests {
 
     #[test]
     fn operation_trace_is_one_step_polyline_through_every_run() {
-        let dir = scratch("fig7");
+        let (_dir, dir) = scratch("fig7");
         let s = ReportSettings::default();
         let trace = sample_trace();
         let files = plot_operation_trace(&dir, "fig7", &trace, &s).expect("renders");
@@ -1601,7 +1601,7 @@ pub(crate) mod tests {
 
     #[test]
     fn operation_trace_with_a_backwards_run_names_the_run() {
-        let dir = scratch("fig7-bad");
+        let (_dir, dir) = scratch("fig7-bad");
         let mut trace = sample_trace();
         trace.runs[3].2 = trace.runs[3].1 - 1.0;
         let err = plot_operation_trace(&dir, "fig7", &trace, &ReportSettings::default())
@@ -1625,7 +1625,7 @@ pub(crate) mod tests {
 
     #[test]
     fn profile_sequence_draws_every_kth_profile_and_its_decrement() {
-        let dir = scratch("fig8");
+        let (_dir, dir) = scratch("fig8");
         let s = ReportSettings::default();
         let seq = sample_sequence();
         let files = plot_profile_sequence(&dir, "fig8", &seq, &s).expect("renders");
@@ -1640,7 +1640,7 @@ pub(crate) mod tests {
 
     #[test]
     fn profile_sequence_with_a_short_profile_names_the_step() {
-        let dir = scratch("fig8-bad");
+        let (_dir, dir) = scratch("fig8-bad");
         let mut seq = sample_sequence();
         seq.steps[4].1.pop();
         let err = plot_profile_sequence(&dir, "fig8", &seq, &ReportSettings::default())
@@ -1653,7 +1653,7 @@ pub(crate) mod tests {
 
     #[test]
     fn profile_band_draws_each_realization_mean_and_sigma_band() {
-        let dir = scratch("fig9");
+        let (_dir, dir) = scratch("fig9");
         let s = ReportSettings::default();
         let band = sample_band(7);
         let files = plot_profile_band(&dir, "fig9", &band, &s).expect("renders");
@@ -1665,7 +1665,7 @@ pub(crate) mod tests {
 
     #[test]
     fn field_map_draws_one_cell_per_grid_point_path_and_optimum() {
-        let dir = scratch("fig10");
+        let (_dir, dir) = scratch("fig10");
         let s = ReportSettings::default();
         let field = sample_field(Some((0, 4)));
         let files = plot_field_map(
@@ -1709,7 +1709,7 @@ pub(crate) mod tests {
 
     #[test]
     fn field_map_rejects_ragged_rows_and_infinite_values() {
-        let dir = scratch("fig10-bad");
+        let (_dir, dir) = scratch("fig10-bad");
         let s = ReportSettings::default();
         let ov = PathOverlay::default();
         let mut field = sample_field(None);
@@ -1813,7 +1813,7 @@ pub(crate) mod tests {
 
     #[test]
     fn marginals_draw_one_density_per_point_with_spread() {
-        let dir = scratch("marg");
+        let (_dir, dir) = scratch("marg");
         let s = ReportSettings::default();
         let files = plot_marginals(&dir, "marg", &sample_marginals(), &s).expect("renders");
         let el = open(&files, &s);
@@ -1825,7 +1825,7 @@ pub(crate) mod tests {
 
     #[test]
     fn governing_map_colours_each_cell_by_its_dominant_condition() {
-        let dir = scratch("gov");
+        let (_dir, dir) = scratch("gov");
         let s = ReportSettings::default();
         let map = sample_governing();
         let files = plot_governing_map(&dir, "gov", &map, &s).expect("renders");

@@ -497,7 +497,7 @@ mod tests {
 
     #[test]
     fn report_renders_every_present_figure_and_lists_missing_ones() {
-        let dir = scratch("full");
+        let (_dir, dir) = scratch("full");
         let inputs = full_inputs();
         let files = write_report(&dir, &inputs).expect("report");
         assert_eq!(files.figures.len(), 7);
@@ -539,7 +539,7 @@ mod tests {
 
     #[test]
     fn a_figure_no_longer_available_leaves_no_stale_file_behind() {
-        let dir = scratch("stale");
+        let (_dir, dir) = scratch("stale");
         let mut inputs = full_inputs();
         inputs.deviation_field = sample::sample_field(None).into();
         write_report(&dir, &inputs).expect("first report");
@@ -553,7 +553,7 @@ mod tests {
 
     #[test]
     fn report_lists_undrawable_data_as_not_available_instead_of_failing() {
-        let dir = scratch("bad-data");
+        let (_dir, dir) = scratch("bad-data");
         let mut inputs = ReportInputs::default();
         let mut band = sample::sample_band(3);
         band.realizations[1][5] = f64::NAN;

@@ -572,7 +572,7 @@ mod tests {
 
     #[test]
     fn report_of_a_search_draws_its_path_profiles_and_key_numbers() {
-        let dir = scratch("sweep-search");
+        let (_dir, dir) = scratch("sweep-search");
         let f = sweep_and_search(&dir);
         let files = write_sweep_report(&dir).expect("report");
         let out = dir.join("report");

@@ -182,12 +182,9 @@ pub fn png_dimensions(bytes: &[u8]) -> Result<(u32, u32), String> {
     Ok((be(16), be(20)))
 }
 
-/// A fresh, empty scratch directory for one test.
-pub fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("wheelwear-report-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("create scratch dir");
-    dir
+/// A fresh, empty scratch directory for one test, removed when the guard drops.
+pub fn scratch(name: &str) -> (tempfile::TempDir, PathBuf) {
+    crate::scratch::scratch_dir(&format!("report-{name}"))
 }
 
 #[test]

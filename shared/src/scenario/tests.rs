@@ -430,7 +430,7 @@ fn a_chain_that_is_not_irreducible_is_accepted_with_a_warning() {
 
 #[test]
 fn relative_profile_paths_are_taken_from_the_scenario_directory() {
-    let dir = std::env::temp_dir().join(format!("wheelwear-scenario-{}", std::process::id()));
+    let (_guard, dir) = crate::scratch::scratch_dir("scenario");
     std::fs::create_dir_all(dir.join("profiles")).unwrap();
     std::fs::write(dir.join("profiles/w.csv"), "y_mm,z_mm\n").unwrap();
     let path = dir.join("s.toml");
@@ -452,7 +452,6 @@ fn relative_profile_paths_are_taken_from_the_scenario_directory() {
         missing.contains("nope.toml") && missing.contains("cannot read"),
         "{missing}"
     );
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 /// The paper scenario without its own `[wear]` table, for tests that append one.

@@ -102,17 +102,15 @@ impl Drop for LockFile {
 mod tests {
     use super::*;
 
-    fn scratch(name: &str) -> PathBuf {
-        let dir =
-            std::env::temp_dir().join(format!("wheelwear-lock-{}-{name}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).unwrap();
-        dir.join("coordinator.lock")
+    /// A lock path in a fresh directory, removed when the guard drops.
+    fn scratch(name: &str) -> (tempfile::TempDir, PathBuf) {
+        let (dir, path) = crate::scratch::scratch_dir(&format!("lock-{name}"));
+        (dir, path.join("coordinator.lock"))
     }
 
     #[test]
     fn second_acquire_by_a_live_owner_is_refused() {
-        let path = scratch("held");
+        let (_dir, path) = scratch("held");
         let lock = LockFile::acquire(&path).unwrap();
         let err = LockFile::acquire(&path).unwrap_err();
         assert!(matches!(err, LockError::Held { pid, .. } if pid == std::process::id()));
@@ -123,7 +121,7 @@ mod tests {
 
     #[test]
     fn stale_lock_of_a_dead_process_is_taken_over() {
-        let path = scratch("stale");
+        let (_dir, path) = scratch("stale");
         // A child that has exited and been reaped: its PID is no longer alive.
         let mut child = std::process::Command::new("true").spawn().unwrap();
         let dead = child.id();

@@ -404,12 +404,9 @@ mod tests {
     use super::*;
     use crate::sweep::{SweepSpec, TrivialRealizer, run_in_process};
 
-    fn scratch(name: &str) -> PathBuf {
-        let dir =
-            std::env::temp_dir().join(format!("wheelwear-merge-{}-{name}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).unwrap();
-        dir
+    /// A fresh directory, removed when the guard drops.
+    fn scratch(name: &str) -> (tempfile::TempDir, PathBuf) {
+        crate::scratch::scratch_dir(&format!("merge-{name}"))
     }
 
     fn spec(fail_seeds: Vec<u64>) -> SweepSpec {
@@ -463,7 +460,7 @@ mod tests {
 
     #[test]
     fn merged_outputs_are_byte_identical_to_a_single_machine_sweep() {
-        let root = scratch("identical");
+        let (_dir, root) = scratch("identical");
         // A failing seed exercises the failed-twice records too.
         let spec = spec(vec![3]);
         run_dir(&root.join("local"), &spec, None);
@@ -487,7 +484,7 @@ mod tests {
 
     #[test]
     fn shard_fields_cover_every_grid_point_with_a_share_of_its_seeds() {
-        let root = scratch("shares");
+        let (_dir, root) = scratch("shares");
         let dirs = shard_dirs(&root, &spec(vec![]), 2);
         let mut total = 0;
         for d in &dirs {
@@ -503,7 +500,7 @@ mod tests {
 
     #[test]
     fn a_missing_shard_is_reported_by_its_number_and_nothing_is_written() {
-        let root = scratch("missing");
+        let (_dir, root) = scratch("missing");
         let dirs = shard_dirs(&root, &spec(vec![]), 3);
         let out = root.join("merged");
         let given = [dirs[0].clone(), dirs[2].clone()];
@@ -531,7 +528,7 @@ mod tests {
 
     #[test]
     fn an_unfinished_shard_reports_its_missing_jobs() {
-        let root = scratch("unfinished");
+        let (_dir, root) = scratch("unfinished");
         let spec = spec(vec![]);
         let dirs = shard_dirs(&root, &spec, 2);
         // Shard 2/2 lost its last two records (e.g. killed before they were written).
@@ -557,7 +554,7 @@ mod tests {
 
     #[test]
     fn overlapping_shards_are_reported_as_duplicates() {
-        let root = scratch("dup");
+        let (_dir, root) = scratch("dup");
         let spec = spec(vec![]);
         let mut dirs = shard_dirs(&root, &spec, 2);
         // An unsharded run of the same sweep overlaps both shards.
@@ -572,7 +569,7 @@ mod tests {
 
     #[test]
     fn shards_of_different_scenarios_or_extents_are_refused() {
-        let root = scratch("mismatch");
+        let (_dir, root) = scratch("mismatch");
         let a = root.join("a");
         run_dir(&a, &spec(vec![]), Some(Shard { index: 0, count: 2 }));
         let b = root.join("b");

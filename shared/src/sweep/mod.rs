@@ -623,8 +623,7 @@ mod tests {
 
     #[test]
     fn invalid_axis_is_reported_with_file_and_field() {
-        let dir = std::env::temp_dir().join(format!("wheelwear-spec-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
+        let (_guard, dir) = crate::scratch::scratch_dir("spec");
         let path = dir.join("bad.toml");
         let mut spec = SweepSpec::builtin("trivial").unwrap();
         spec.s_y.min_n_per_m = -1.0;
@@ -662,9 +661,7 @@ mod tests {
 
     #[test]
     fn a_realizer_of_another_build_or_an_edited_scenario_is_refused_by_name() {
-        let dir = std::env::temp_dir().join(format!("ww-build-mismatch-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).unwrap();
+        let (_guard, dir) = crate::scratch::scratch_dir("build-mismatch");
         let sc = crate::scenario::Scenario::paper();
         let mut plan = plan_from_scenario(&sc).unwrap();
         std::fs::write(dir.join(files::SCENARIO), sc.to_toml_string().unwrap()).unwrap();
@@ -683,7 +680,6 @@ mod tests {
         ] {
             assert!(e.contains(part), "{part} missing from: {e}");
         }
-        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]

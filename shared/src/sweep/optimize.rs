@@ -654,9 +654,7 @@ mod tests {
 
     #[test]
     fn a_search_in_a_directory_resumes_without_running_any_job_twice() {
-        let dir = std::env::temp_dir().join(format!("wheelwear-opt-resume-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).unwrap();
+        let (_guard, dir) = crate::scratch::scratch_dir("opt-resume");
         let r = ridge_at(1.5, 2.5);
         let mut spec = crate::sweep::SweepSpec::builtin("trivial").unwrap();
         spec.realizer = crate::sweep::RealizerConfig::Trivial(r.clone());
