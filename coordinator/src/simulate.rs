@@ -59,6 +59,10 @@ pub struct LineArgs {
     /// before its sample, m (default 5, or the scenario's `sweep.continued_lead_in_m`).
     #[arg(long)]
     pub continued_lead_in_m: Option<f64>,
+    /// Time step of that lead-in, s (default 0.005, four times the dynamics' step, or the
+    /// scenario's `sweep.continued_lead_in_time_step_s`; at most 0.01).
+    #[arg(long)]
+    pub continued_lead_in_time_step_s: Option<f64>,
     /// Threads for the section runs of one wear update (default: every core this
     /// process may use). The results are bit for bit the same for any count.
     #[arg(long)]
@@ -151,6 +155,12 @@ pub fn load(source: &LineArgs, line_mode: bool) -> Result<(Study, Option<Scenari
             bail!("--continued-lead-in-m must be ≥ 0 m, got {lead}");
         }
         study.model.continued_lead_in_m = lead;
+    }
+    if let Some(dt) = source.continued_lead_in_time_step_s {
+        if !(dt.is_finite() && dt > 0.0 && dt <= 0.01) {
+            bail!("--continued-lead-in-time-step-s must lie in (0, 0.01] s, got {dt}");
+        }
+        study.model.continued_lead_in_time_step_s = dt;
     }
     study.threads = match source.threads {
         Some(0) => bail!("--threads must be ≥ 1"),

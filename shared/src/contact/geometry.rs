@@ -126,6 +126,13 @@ pub struct TableSettings {
     /// half-width, the longitudinal one grown to keep the area, and the wear is
     /// deposited at the band's middle (`WheelContact::band_offset_mm`).
     pub conformal_penetration_share: f64,
+    /// Samples at odd multiples of `step_mm` are made as the mean of their neighbours
+    /// where those have every contact point (tread and flange, both wheels, on wheel and
+    /// rail) within this of each other, mm; elsewhere, across every contact jump, they
+    /// are solved, and where their tread or flange contact angles differ by more than
+    /// 0.02 in tan δ. Default 0: every sample solved (the wear loop's tables take
+    /// [`ContactSettings::table_midpoint_tolerance_mm`], 0.5 mm). At most 1 mm.
+    pub midpoint_tolerance_mm: f64,
     /// Normal load at which the conformal band is measured, N; default 56 000 (the
     /// benchmark coach's static wheel load is 54.5 kN; the band's width follows the
     /// approach, ∝ N^(2/3), so 3 % in load is ≈ 1 % in width). Semi-axes are stored per
@@ -148,6 +155,7 @@ impl Default for TableSettings {
             flange_engagement_mm: 3.0,
             max_shift_mm: 30.0,
             conformal_penetration_share: 0.55,
+            midpoint_tolerance_mm: 0.0,
             reference_load_n: 56_000.0,
         }
     }
@@ -175,7 +183,20 @@ pub struct ContactSettings {
     pub reference_load_n: f64,
     /// Shift step of the contact tables, mm; default [`WEAR_TABLE_STEP_MM`].
     pub table_step_mm: f64,
+    /// [`TableSettings::midpoint_tolerance_mm`] of the wear loop's tables, mm; default
+    /// [`WEAR_TABLE_MIDPOINT_TOLERANCE_MM`].
+    pub table_midpoint_tolerance_mm: f64,
 }
+
+/// Default midpoint tolerance of the wear loop's contact tables, mm
+/// ([`TableSettings::midpoint_tolerance_mm`]). Measured (model revision 13 otherwise,
+/// 2026-12-25): on the built-in line 34 % fewer sample solves; a section's wear mass
+/// (`inspect curving`, new S1002) moved by −0.24 % on the benchmark curve (R 600 m,
+/// 80 km/h) and ≤ 0.01 % on R 300, 400 and 1200 m against every sample solved; 1 mm
+/// moved the benchmark curve by +23 %, as the tread's fast run towards the flange root
+/// then lies between a midpoint's neighbours; 0.3 mm ≤ 0.01 % everywhere for half the
+/// saving.
+pub const WEAR_TABLE_MIDPOINT_TOLERANCE_MM: f64 = 0.5;
 
 impl Default for ContactSettings {
     fn default() -> Self {
@@ -184,6 +205,7 @@ impl Default for ContactSettings {
             conformal_penetration_share: t.conformal_penetration_share,
             reference_load_n: t.reference_load_n,
             table_step_mm: WEAR_TABLE_STEP_MM,
+            table_midpoint_tolerance_mm: WEAR_TABLE_MIDPOINT_TOLERANCE_MM,
         }
     }
 }
@@ -195,6 +217,7 @@ impl ContactSettings {
             conformal_penetration_share: self.conformal_penetration_share,
             reference_load_n: self.reference_load_n,
             step_mm: self.table_step_mm,
+            midpoint_tolerance_mm: self.table_midpoint_tolerance_mm,
             ..t.clone()
         }
     }
@@ -224,6 +247,15 @@ impl ContactSettings {
                 value: step,
                 reason: "must lie in (0, 1] mm (coarser steps smear contact jumps over the \
                          wear band)",
+            });
+        }
+        let tol = self.table_midpoint_tolerance_mm;
+        if !(tol.is_finite() && (0.0..=1.0).contains(&tol)) {
+            return Err(GeometryError::BadSetting {
+                field: "table_midpoint_tolerance_mm",
+                value: tol,
+                reason: "must lie in [0, 1] mm (0: every sample solved; 1 mm already cuts \
+                         across the tread's run to the flange root)",
             });
         }
         Ok(())
@@ -460,6 +492,7 @@ pub fn build_table_on(
         n_all,
         Box::new(sampler),
         known,
+        settings.midpoint_tolerance_mm,
     )?)
 }
 
@@ -660,10 +693,12 @@ fn check_inputs(
     if !settings.max_shift_mm.is_finite() {
         return bad("max_shift_mm", settings.max_shift_mm, "must be finite");
     }
-    // The conformal cut's two fields (the step was checked above, unbounded).
+    // The conformal cut's two fields and the midpoints' tolerance (the step was checked
+    // above, unbounded).
     ContactSettings {
         conformal_penetration_share: settings.conformal_penetration_share,
         reference_load_n: settings.reference_load_n,
+        table_midpoint_tolerance_mm: settings.midpoint_tolerance_mm,
         ..ContactSettings::default()
     }
     .check()?;

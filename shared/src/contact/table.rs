@@ -22,6 +22,8 @@ pub use crate::contact::slopes::TableAt;
 use serde::{Deserialize, Serialize};
 use std::sync::{Arc, Mutex, OnceLock};
 
+use super::geometry::NO_FLANGE_GAP_MM;
+
 /// Contact of one wheel on its rail at one lateral shift of the wheelset.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct WheelContact {
@@ -268,6 +270,43 @@ struct Samples {
     solver: Option<Box<dyn SampleSolver>>,
     /// The lowest index whose sample could not be solved, and why.
     failure: Mutex<Option<(usize, String)>>,
+    /// Which samples may be made from their neighbours instead of solved.
+    midpoints: Midpoints,
+    /// How many were.
+    made_between: std::sync::atomic::AtomicUsize,
+}
+
+/// Samples at odd multiples of the step (counted from shift 0, so a table and its
+/// mirror image agree) are the mean of their two neighbours where those two have their
+/// contact points within `tolerance_mm` of each other on wheel and rail, tread and
+/// flange (no contact jump between them): the table is then linear across both
+/// intervals, as a table of twice the step would be there, while every jump keeps the
+/// full resolution. 0: every sample solved.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct Midpoints {
+    pub(crate) tolerance_mm: f64,
+    /// 1 where storage index 0 lies at an odd multiple of the step, else 0.
+    pub(crate) first_parity: usize,
+}
+
+/// Largest change of tan δ (the tread or flange contact angle) between a midpoint's
+/// two neighbours. The rolling radius rises with the shift at tan δ, so across the two
+/// intervals (2h) its slope changes by Δtan δ and the mean of the neighbours misses the
+/// midpoint's radius by ≈ h·Δtan δ/4: 5e-4 mm on the 0.1 mm step, 1e-6 of the
+/// longitudinal creepage. Without it the contact points' tolerance alone let new S1002
+/// on the benchmark curve wear +1.5 % (its tread contact runs towards the flange root at
+/// ≈ 2.5 mm per mm of shift, its angle steepening), with it −0.06 %.
+const MIDPOINT_TAN_ANGLE_CHANGE: f64 = 0.02;
+
+impl Midpoints {
+    /// For a table whose first sample lies at `first_shift_mm` on a grid of `step_mm`.
+    pub(crate) fn new(tolerance_mm: f64, first_shift_mm: f64, step_mm: f64) -> Self {
+        let k = (first_shift_mm / step_mm).round();
+        Self {
+            tolerance_mm,
+            first_parity: (k.rem_euclid(2.0) != 0.0) as usize,
+        }
+    }
 }
 
 impl Samples {
@@ -276,6 +315,9 @@ impl Samples {
     #[inline(never)]
     fn solve(&self, j: usize) -> &Sample {
         self.cells[j].get_or_init(|| {
+            if let Some(mid) = self.midpoint(j) {
+                return mid;
+            }
             let solved = match &self.solver {
                 Some(s) => s.solve(j),
                 None => Err("the table has no solver for unsolved samples".into()),
@@ -293,6 +335,83 @@ impl Samples {
                 }
             }
         })
+    }
+}
+
+impl Samples {
+    /// Sample j as the mean of its neighbours ([`Midpoints`]), if it is a midpoint and
+    /// they allow it (their solves are made now where they have not been).
+    fn midpoint(&self, j: usize) -> Option<Sample> {
+        let m = self.midpoints;
+        let odd = (j + m.first_parity) % 2 == 1;
+        if !(m.tolerance_mm > 0.0 && odd && j > 0 && j + 1 < self.cells.len()) {
+            return None;
+        }
+        self.solver.as_ref()?;
+        let read = |i: usize| match self.cells[i].get() {
+            Some(s) => s,
+            None => self.solve(i),
+        };
+        let mid = Sample::between(read(j - 1), read(j + 1), m.tolerance_mm)?;
+        self.made_between
+            .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        Some(mid)
+    }
+}
+
+impl Sample {
+    /// The mean of `a` and `b` where no contact point moves by more than `tol` mm
+    /// between them on wheel or rail (tread and flange, each side), both were solved and
+    /// their flange contacts are alike (both made, or both left open with a flange
+    /// candidate on the same sides); else None.
+    fn between(a: &Sample, b: &Sample, tol: f64) -> Option<Sample> {
+        let near = |x: f64, y: f64| (x - y).abs() <= tol;
+        let alike = |p: &WheelContact, q: &WheelContact| {
+            near(p.wheel_y_mm, q.wheel_y_mm)
+                && near(p.rail_y_mm, q.rail_y_mm)
+                && (p.contact_angle_rad.tan() - q.contact_angle_rad.tan()).abs()
+                    <= MIDPOINT_TAN_ANGLE_CHANGE
+        };
+        let no_flange = |x: &Sample, side: usize| x.flange[side].gap_mm >= NO_FLANGE_GAP_MM;
+        for side in 0..2 {
+            if !alike(&a.tread[side], &b.tread[side]) || no_flange(a, side) != no_flange(b, side) {
+                return None;
+            }
+        }
+        let open = match (&a.open, &b.open) {
+            (Some(p), Some(q)) => {
+                let mut wheel_y_mm = [None; 2];
+                for (side, y) in wheel_y_mm.iter_mut().enumerate() {
+                    *y = match (p.wheel_y_mm[side], q.wheel_y_mm[side]) {
+                        (Some(u), Some(v)) if near(u, v) => Some(lerp(u, v, 0.5)),
+                        (None, None) => None,
+                        _ => return None,
+                    };
+                }
+                Some(OpenFlanges {
+                    shift_mm: lerp(p.shift_mm, q.shift_mm, 0.5),
+                    roll_rad: lerp(p.roll_rad, q.roll_rad, 0.5),
+                    height_mm: lerp(p.height_mm, q.height_mm, 0.5),
+                    wheel_y_mm,
+                })
+            }
+            (None, None) => {
+                for side in 0..2 {
+                    if !no_flange(a, side)
+                        && !alike(&a.flange[side].contact, &b.flange[side].contact)
+                    {
+                        return None;
+                    }
+                }
+                None
+            }
+            _ => return None,
+        };
+        // Both read as they are stored (flip 0); a midpoint's flange contacts left open
+        // are made from its own mean placement when first read, like a solved sample's.
+        let (sa, sb) = (a.state_seen(0, None), b.state_seen(0, None));
+        let state = lerp_state(&sa, &sb, 0.5);
+        Some(Sample::of(SolvedSample { state, open }))
     }
 }
 
@@ -361,19 +480,29 @@ impl WheelsetContactTable {
     ) -> Result<Self, TableError> {
         let n = states.len();
         let known = states.into_iter().enumerate().collect();
-        Self::assemble(first_shift_mm, step_mm, n, None, known)
+        Self::assemble(first_shift_mm, step_mm, n, None, known, 0.0)
     }
 
     /// A table of `n` samples that `solver` solves when they are first read, with the
-    /// `known` ones (index, state) already solved.
+    /// `known` ones (index, state) already solved; with `midpoint_tolerance_mm` > 0 the
+    /// samples at odd multiples of the step may be made from their neighbours instead
+    /// ([`Midpoints`]).
     pub(crate) fn lazy(
         first_shift_mm: f64,
         step_mm: f64,
         n: usize,
         solver: Box<dyn SampleSolver>,
         known: Vec<(usize, WheelsetContactState)>,
+        midpoint_tolerance_mm: f64,
     ) -> Result<Self, TableError> {
-        Self::assemble(first_shift_mm, step_mm, n, Some(solver), known)
+        Self::assemble(
+            first_shift_mm,
+            step_mm,
+            n,
+            Some(solver),
+            known,
+            midpoint_tolerance_mm,
+        )
     }
 
     fn assemble(
@@ -382,6 +511,7 @@ impl WheelsetContactTable {
         n: usize,
         solver: Option<Box<dyn SampleSolver>>,
         known: Vec<(usize, WheelsetContactState)>,
+        midpoint_tolerance_mm: f64,
     ) -> Result<Self, TableError> {
         if n < 2 {
             return Err(TableError::TooFewSamples(n));
@@ -403,6 +533,8 @@ impl WheelsetContactTable {
                 cells,
                 solver,
                 failure: Mutex::new(None),
+                midpoints: Midpoints::new(midpoint_tolerance_mm, first_shift_mm, step_mm),
+                made_between: Default::default(),
             }),
             mirrored: false,
         })
@@ -437,6 +569,14 @@ impl WheelsetContactTable {
             .iter()
             .filter(|c| c.get().is_some())
             .count()
+    }
+
+    /// How many of the samples made so far are midpoints made from their neighbours
+    /// ([`Midpoints`]) rather than solved.
+    pub fn midpoint_count(&self) -> usize {
+        self.samples
+            .made_between
+            .load(std::sync::atomic::Ordering::Relaxed)
     }
 
     /// Why the first sample that could not be solved failed (a wheel that no longer
@@ -729,7 +869,7 @@ mod tests {
             fail_from,
             solves: Arc::clone(&solves),
         };
-        let t = WheelsetContactTable::lazy(-5.0, 1.0, 11, Box::new(solver), vec![]).unwrap();
+        let t = WheelsetContactTable::lazy(-5.0, 1.0, 11, Box::new(solver), vec![], 0.0).unwrap();
         (t, solves)
     }
 
@@ -801,7 +941,7 @@ mod tests {
             made: Arc::clone(&made),
         };
         // Samples 0 … 5 at −2.5 … 2.5 mm.
-        let t = WheelsetContactTable::lazy(-2.5, 1.0, 6, Box::new(solver), vec![]).unwrap();
+        let t = WheelsetContactTable::lazy(-2.5, 1.0, 6, Box::new(solver), vec![], 0.0).unwrap();
         let n = || made.load(std::sync::atomic::Ordering::Relaxed);
         // Contacts and gaps without the flange contacts: 0 mm lies halfway between
         // samples 2 and 3.
@@ -825,6 +965,84 @@ mod tests {
         assert_eq!(n(), 4);
         assert_eq!(t.states()[4].left_flange.contact.rolling_radius_mm, 104.0);
         assert_eq!(n(), 12, "every sample's two contacts, each once");
+    }
+
+    /// Contacts that move 0.2 mm per 1 mm sample on the right tread, with a 5 mm jump
+    /// between samples 6 and 7 and the left tread's angle stepping from 0.1 to 0.2 rad
+    /// between samples 1 and 2; radius 10 + i mm on the right as in [`Fixture`].
+    struct Smooth {
+        solves: Arc<std::sync::atomic::AtomicUsize>,
+    }
+
+    impl SampleSolver for Smooth {
+        fn solve(&self, index: usize) -> Result<SolvedSample, String> {
+            self.solves
+                .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            let mut s = state_with_radius(10.0 + index as f64);
+            let i = index as f64;
+            s.right.wheel_y_mm = 0.2 * i + if index >= 7 { 5.0 } else { 0.0 };
+            s.right.rail_y_mm = 0.1 * i;
+            s.left.contact_angle_rad = if index >= 2 { 0.2 } else { 0.1 };
+            s.roll_rad = 1e-3 * i;
+            Ok(s.into())
+        }
+    }
+
+    #[test]
+    fn midpoints_are_their_neighbours_mean_where_no_contact_jumps_and_solved_elsewhere() {
+        let solves = Arc::new(std::sync::atomic::AtomicUsize::new(0));
+        let solver = Smooth {
+            solves: Arc::clone(&solves),
+        };
+        // Shifts −4 … 4 mm: the odd indices lie at odd multiples of the step.
+        let t = WheelsetContactTable::lazy(-4.0, 1.0, 9, Box::new(solver), vec![], 0.5).unwrap();
+        let n = || solves.load(std::sync::atomic::Ordering::Relaxed);
+        // Sample 3 (shift −1 mm) from samples 2 and 4: both solved, it is not.
+        let mid = t.state(3);
+        assert_eq!((n(), t.midpoint_count(), t.solved_count()), (2, 1, 3));
+        assert_eq!(mid.right.rolling_radius_mm, 13.0);
+        assert!((mid.right.wheel_y_mm - 0.6).abs() < 1e-12);
+        assert!((mid.roll_rad - 3e-3).abs() < 1e-15);
+        // Sample 5 lies between 4 and 6, also smooth.
+        assert_eq!(t.state(5).right.rolling_radius_mm, 15.0);
+        assert_eq!((n(), t.midpoint_count()), (3, 2));
+        // Sample 7's neighbours straddle the jump of the contact point: solved.
+        t.state(7);
+        assert_eq!((n(), t.midpoint_count()), (5, 2), "8, then 7 solved");
+        // Sample 1's neighbours differ in tan δ by 0.10 (> 0.02): solved too.
+        t.state(1);
+        assert_eq!((n(), t.midpoint_count()), (7, 2), "0, then 1 solved");
+        // Even samples are always solved; the mirror reads the same cells.
+        let mirror = t.mirrored().unwrap();
+        assert_eq!(
+            mirror.state(5).left.rolling_radius_mm,
+            13.0,
+            "sample 3 mirrored"
+        );
+        assert_eq!(n(), 7);
+        // Anchored at shift 0: a table whose first sample lies at an odd multiple of its
+        // step makes its even storage indices the midpoints, so every table on the same
+        // grid agrees on which shifts they are.
+        assert_eq!(Midpoints::new(0.5, -4.0, 1.0).first_parity, 0);
+        assert_eq!(Midpoints::new(0.5, -3.0, 1.0).first_parity, 1);
+        assert_eq!(Midpoints::new(0.5, -12.1, 0.1).first_parity, 1);
+        assert_eq!(Midpoints::new(0.5, -30.0, 0.1).first_parity, 0);
+        // Tolerance 0: every sample solved.
+        let solves0 = Arc::new(std::sync::atomic::AtomicUsize::new(0));
+        let exact = WheelsetContactTable::lazy(
+            -4.0,
+            1.0,
+            9,
+            Box::new(Smooth {
+                solves: Arc::clone(&solves0),
+            }),
+            vec![],
+            0.0,
+        )
+        .unwrap();
+        assert_eq!(exact.state(3).right.rolling_radius_mm, 13.0);
+        assert_eq!(exact.midpoint_count(), 0);
+        assert_eq!(solves0.load(std::sync::atomic::Ordering::Relaxed), 1);
     }
 
     #[test]

@@ -27,7 +27,7 @@ use crate::track::settings::TrackDynamics;
 use crate::vehicle::params::VehicleParams;
 use crate::wear::laws::{WearLaw, WearLawConfig};
 use crate::wear::section::{
-    Continuation, ProfileGrid, SectionError, SectionInput, SectionRun, SectionRunSettings,
+    Continuation, LeadIn, ProfileGrid, SectionError, SectionInput, SectionRun, SectionRunSettings,
     run_section, run_section_on_track,
 };
 use crate::wear::step::{Orientation, WheelWearLoads};
@@ -86,6 +86,17 @@ pub struct WearModelSettings {
     /// kind's first run starts from the steady state with the section's transient
     /// instead.
     pub continued_lead_in_m: f64,
+    /// Time step of the lead-in, s; default 5 ms, four times the dynamics' 1.25 ms (the
+    /// steady solve runs at 10 ms). Nothing of the lead-in is sampled, so it needs the
+    /// integration's stability (the stiff modes are implicit), not its accuracy: it lets
+    /// the wheelsets settle onto the new tables, and the sample after it runs at the
+    /// dynamics' own step. Measured (model revision 13 otherwise, 2026-12-25, the
+    /// built-in line seeds 0–23 against the 1.25 ms lead-in): 2.5 ms −0.10 ± 0.26 %,
+    /// 5 ms +0.14 ± 0.35 %, 10 ms +0.61 ± 0.37 %; the paper realizations seeds 1–16
+    /// 2.5 ms −2.45 ± 1.44 %, 5 ms −0.43 ± 0.87 %. 5 ms takes 5 % of the instructions off
+    /// a line run (`callgrind`), less than the steps it saves, since the block Jacobians
+    /// are remade every 20 ms of simulated time whatever the step.
+    pub continued_lead_in_time_step_s: f64,
     /// Length of each kind's irregularity stretch for continued runs, m; default 5000 m.
     /// A run that would pass its end starts afresh at its beginning (steady state,
     /// transient).
@@ -119,6 +130,13 @@ impl WearModelSettings {
                  {lead}"
             )));
         }
+        let dt = self.continued_lead_in_time_step_s;
+        if !(dt.is_finite() && dt > 0.0 && dt <= 0.01) {
+            return Err(MileageError::Input(format!(
+                "continued_lead_in_time_step_s must lie in (0, 0.01] s (the steady solve's \
+                 10 ms is the longest step the dynamics is run at), got {dt}"
+            )));
+        }
         let longest = self.longest_continued_sample_m();
         if self.continued() && s + lead >= longest {
             return Err(MileageError::Input(format!(
@@ -144,6 +162,7 @@ impl Default for WearModelSettings {
             torque_nm: -200.0,
             continued_sample_m: 12.5,
             continued_lead_in_m: 5.0,
+            continued_lead_in_time_step_s: 5e-3,
             continued_track_m: 5000.0,
         }
     }
@@ -328,7 +347,10 @@ impl DynamicsWearModel {
             &section,
             self.ends.get(key),
             self.settings.continued_track_m,
-            self.settings.continued_lead_in_m,
+            LeadIn {
+                distance_m: self.settings.continued_lead_in_m,
+                time_step_s: self.settings.continued_lead_in_time_step_s,
+            },
         )
     }
 

@@ -90,6 +90,7 @@ impl Study {
         model.section.dynamics = s.dynamics;
         model.continued_sample_m = s.sweep.continued_sample_m;
         model.continued_lead_in_m = s.sweep.continued_lead_in_m;
+        model.continued_lead_in_time_step_s = s.sweep.continued_lead_in_time_step_s;
         Ok(Self {
             vehicle: s.vehicle.clone(),
             wheel: load_profile(&s.wheel_profile(), ProfileKind::Wheel)?,

@@ -111,8 +111,11 @@ fn rejected(key: String, e: &dyn std::fmt::Display) -> Invalid {
 /// their reciprocals, and the flange friction's direction with one quotient by |v|
 /// instead of two (the same formulas, rounded differently in the last bit, so the
 /// realizations diverge from there); 13 the load updates sampling 12.5 m each after a
-/// 5 m lead-in (`sweep.continued_sample_m`, `sweep.continued_lead_in_m`).
-pub const MODEL_REVISION: u32 = 13;
+/// 5 m lead-in (`sweep.continued_sample_m`, `sweep.continued_lead_in_m`); 14 that
+/// lead-in on a 5 ms step (`sweep.continued_lead_in_time_step_s`) and the contact
+/// tables' midpoint samples made from their neighbours where no contact jumps between
+/// them (`contact.table_midpoint_tolerance_mm`).
+pub const MODEL_REVISION: u32 = 14;
 
 fn is_default_smoothing(s: &SmoothingSettings) -> bool {
     *s == SmoothingSettings::default()
@@ -515,6 +518,11 @@ impl Scenario {
                 "continued_lead_in_m",
                 sweep.continued_lead_in_m,
                 defaults.continued_lead_in_m,
+            ),
+            (
+                "continued_lead_in_time_step_s",
+                sweep.continued_lead_in_time_step_s,
+                defaults.continued_lead_in_time_step_s,
             ),
         ] {
             if value == default {

@@ -98,6 +98,13 @@ pub struct SweepSpec {
         skip_serializing_if = "is_default_continued_lead_in"
     )]
     pub continued_lead_in_m: f64,
+    /// Time step of that lead-in, s (default 5 ms, see
+    /// `WearModelSettings::continued_lead_in_time_step_s`); at most 10 ms.
+    #[serde(
+        default = "default_continued_lead_in_time_step_s",
+        skip_serializing_if = "is_default_continued_lead_in_time_step"
+    )]
+    pub continued_lead_in_time_step_s: f64,
     /// Safety cap on a realization's distance, km (issue 4: 2 000 000 km).
     #[serde(default = "default_distance_cap_km")]
     pub distance_cap_km: f64,
@@ -150,6 +157,13 @@ fn default_continued_lead_in_m() -> f64 {
 fn is_default_continued_lead_in(x: &f64) -> bool {
     *x == default_continued_lead_in_m()
 }
+fn default_continued_lead_in_time_step_s() -> f64 {
+    crate::mileage::WearModelSettings::default().continued_lead_in_time_step_s
+}
+// Absent and the default are the same scenario (and hash).
+fn is_default_continued_lead_in_time_step(x: &f64) -> bool {
+    *x == default_continued_lead_in_time_step_s()
+}
 fn default_true() -> bool {
     true
 }
@@ -197,6 +211,7 @@ impl Default for SweepSpec {
             early_stop_at_mean_rate: true,
             continued_sample_m: default_continued_sample_m(),
             continued_lead_in_m: default_continued_lead_in_m(),
+            continued_lead_in_time_step_s: default_continued_lead_in_time_step_s(),
             distance_cap_km: default_distance_cap_km(),
             seeds: default_seeds(),
             first_seed: 0,
@@ -261,6 +276,23 @@ impl SweepSpec {
             if value < 0.0 {
                 return Err(Invalid::new(key, Problem::Negative { value, quantity }));
             }
+        }
+        let dt = self.continued_lead_in_time_step_s;
+        positive(
+            dt,
+            "sweep.continued_lead_in_time_step_s",
+            "the time step of a continued load update's lead-in",
+        )?;
+        if dt > 0.01 {
+            return Err(Invalid::new(
+                "sweep.continued_lead_in_time_step_s",
+                Problem::Rejected {
+                    reason: format!(
+                        "{dt} s is longer than 0.01 s, the steady solve's step and the \
+                         longest the dynamics is run at"
+                    ),
+                },
+            ));
         }
         let longest = crate::mileage::WearModelSettings::default().longest_continued_sample_m();
         let continued = self.continued_sample_m + self.continued_lead_in_m;

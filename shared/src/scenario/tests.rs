@@ -841,3 +841,52 @@ fn the_continued_lead_in_is_read_its_default_implied_and_a_bad_one_rejected() {
     let e = error_of(&edited(line, "continued_lead_in_m = 4960.0 "));
     assert_names(&e, &["sweep.continued_sample_m", "4960", "4970"]);
 }
+
+#[test]
+fn the_lead_in_time_step_is_read_its_default_implied_and_a_bad_one_rejected() {
+    let line = "# continued_lead_in_time_step_s = 0.00125 ";
+    let paper = Scenario::paper();
+    let default = crate::mileage::WearModelSettings::default().continued_lead_in_time_step_s;
+    assert_eq!(default, 5e-3);
+    assert_eq!(paper.sweep.continued_lead_in_time_step_s, default);
+    let fine = edited_scenario(line, "continued_lead_in_time_step_s = 0.00125 ");
+    let study = crate::mileage::study::Study::from_scenario(&fine).unwrap();
+    assert_eq!(study.model.continued_lead_in_time_step_s, 1.25e-3);
+    assert_ne!(fine.hash_hex().unwrap(), paper.hash_hex().unwrap());
+    assert_default_is_implied(line, "continued_lead_in_time_step_s", "0.005");
+    for (bad, shown, why) in [
+        ("0.0", "= 0", "positive"),
+        ("-0.001", "-0.001", "negative"),
+        ("0.02", "0.02", "0.01"),
+    ] {
+        let e = error_of(&edited(
+            line,
+            &format!("continued_lead_in_time_step_s = {bad} "),
+        ));
+        assert_names(&e, &["sweep.continued_lead_in_time_step_s", shown, why]);
+    }
+}
+
+#[test]
+fn the_table_midpoint_tolerance_is_read_and_a_bad_one_rejected() {
+    // The paper's [contact] table is commented out whole: open it with the key.
+    let with = |value: &str| {
+        edited("# [contact]\n", "[contact]\n").replacen(
+            "# table_midpoint_tolerance_mm = 0.5 ",
+            &format!("table_midpoint_tolerance_mm = {value} "),
+            1,
+        )
+    };
+    let paper = Scenario::paper();
+    assert_eq!(paper.contact.table_midpoint_tolerance_mm, 0.5);
+    let exact = Scenario::from_toml_str(&with("0.0"), "paper.toml").unwrap();
+    let study = crate::mileage::study::Study::from_scenario(&exact).unwrap();
+    assert_eq!(study.model.table.midpoint_tolerance_mm, 0.0);
+    let study = crate::mileage::study::Study::from_scenario(&paper).unwrap();
+    assert_eq!(study.model.table.midpoint_tolerance_mm, 0.5);
+    assert_ne!(exact.hash_hex().unwrap(), paper.hash_hex().unwrap());
+    for bad in ["-0.1", "1.5"] {
+        let e = error_of(&with(bad));
+        assert_names(&e, &["table_midpoint_tolerance_mm", bad]);
+    }
+}

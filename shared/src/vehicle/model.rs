@@ -506,6 +506,12 @@ impl<'a> VehicleModel<'a> {
         self.settings.time_step_s
     }
 
+    /// Steps from now on by `dt_s` (finite and positive, as the settings check it); the
+    /// block Jacobians are made afresh at the first step after a change.
+    pub(crate) fn set_time_step_s(&mut self, dt_s: f64) {
+        self.settings.time_step_s = dt_s;
+    }
+
     /// Quasi-static vertical wheel loads [side] (0 left, 1 right), N.
     pub fn wheel_loads_n(&self) -> [f64; 2] {
         self.wheel_load_n[0]

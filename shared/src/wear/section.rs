@@ -277,13 +277,29 @@ pub fn run_section(
     check_settings(input, settings)?;
     let stretch_m = settings.transient_m + settings.distance_m;
     let s0 = rear_offset_m(input);
-    run_on_stretch(input, settings, stretch_m, start, s0, settings.transient_m)
+    run_on_stretch(
+        input,
+        settings,
+        stretch_m,
+        start,
+        s0,
+        (settings.transient_m, None),
+    )
+}
+
+/// How a continued run begins: `distance_m` unsampled on the new contact tables, at the
+/// time step `time_step_s` (it needs the integration's stability, not its accuracy:
+/// nothing of it is sampled).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LeadIn {
+    pub distance_m: f64,
+    pub time_step_s: f64,
 }
 
 /// Runs one section on a stretch of `track_m` metres of the kind's irregularity,
 /// continuing `from` a previous run (same kind: its end state and track position) where
 /// the stretch has room for this run, else starting at its beginning as [`run_section`]
-/// does. A continued run first runs `lead_in_m` unsampled, on the new contact tables,
+/// does. A continued run first runs its `lead_in` unsampled, on the new contact tables,
 /// then samples. Consecutive continued runs sample consecutive pieces of one
 /// irregularity realization, so their loads average over the whole stretch.
 pub fn run_section_on_track(
@@ -291,8 +307,9 @@ pub fn run_section_on_track(
     settings: &SectionRunSettings,
     from: Option<&Continuation>,
     track_m: f64,
-    lead_in_m: f64,
+    lead_in: LeadIn,
 ) -> Result<SectionRun, SectionError> {
+    let lead_in_m = lead_in.distance_m;
     if !(track_m.is_finite() && track_m > settings.transient_m + settings.distance_m) {
         return Err(SectionError::BadSetting {
             field: "continued_track_m",
@@ -305,13 +322,28 @@ pub fn run_section_on_track(
             value: lead_in_m,
         });
     }
+    let dt = lead_in.time_step_s;
+    if !(dt.is_finite() && dt > 0.0) {
+        return Err(SectionError::BadSetting {
+            field: "continued_lead_in_time_step_s",
+            value: dt,
+        });
+    }
     check_settings(input, settings)?;
     let s0 = rear_offset_m(input);
     match from {
         Some(c) if c.s_m + lead_in_m + settings.distance_m <= track_m + s0 => {
-            run_on_stretch(input, settings, track_m, Some(&c.state), c.s_m, lead_in_m)
+            let lead = (lead_in_m, Some(dt));
+            run_on_stretch(input, settings, track_m, Some(&c.state), c.s_m, lead)
         }
-        _ => run_on_stretch(input, settings, track_m, None, s0, settings.transient_m),
+        _ => run_on_stretch(
+            input,
+            settings,
+            track_m,
+            None,
+            s0,
+            (settings.transient_m, None),
+        ),
     }
 }
 
@@ -326,14 +358,15 @@ const READ_MARGIN_M: f64 = 10.0;
 
 /// One run on an irregularity stretch of `stretch_m` (plus the vehicle's length), from
 /// `start` (else the steady curving state, or rest) with the vehicle's centre at
-/// `s_start_m`, discarding the first `transient_m`.
+/// `s_start_m`, discarding the first `transient_m` (run at the time step given with it,
+/// else the dynamics' own).
 fn run_on_stretch(
     input: &SectionInput<'_>,
     settings: &SectionRunSettings,
     stretch_m: f64,
     start: Option<&VehicleState>,
     s_start_m: f64,
-    transient_m: f64,
+    (transient_m, transient_dt_s): (f64, Option<f64>),
 ) -> Result<SectionRun, SectionError> {
     let s0 = rear_offset_m(input);
     // The front wheelset reads the track s0 ahead of the centre; the margin covers the
@@ -350,10 +383,11 @@ fn run_on_stretch(
     let run = crate::cpu::fastest(
         #[inline(always)]
         || {
+            let transient = (transient_m, transient_dt_s);
             if settings.energy_ledger {
-                integrate::<true>(&mut model, start, input, settings, s_start_m, transient_m)
+                integrate::<true>(&mut model, start, input, settings, s_start_m, transient)
             } else {
-                integrate::<false>(&mut model, start, input, settings, s_start_m, transient_m)
+                integrate::<false>(&mut model, start, input, settings, s_start_m, transient)
             }
         },
     );
@@ -423,7 +457,7 @@ fn integrate<const LEDGER: bool>(
     input: &SectionInput<'_>,
     settings: &SectionRunSettings,
     s0: f64,
-    transient_m: f64,
+    (transient_m, transient_dt_s): (f64, Option<f64>),
 ) -> Result<SectionRun, SectionError> {
     let mut st = match start {
         Some(s) => s.clone(),
@@ -437,11 +471,15 @@ fn integrate<const LEDGER: bool>(
     let ds = vel * dt;
     let mut out = StepContacts::default();
     let mut s = s0;
-    let transient_steps = (transient_m / ds).ceil() as usize;
+    let transient_dt = transient_dt_s.unwrap_or(dt);
+    model.set_time_step_s(transient_dt);
+    let ds_transient = vel * transient_dt;
+    let transient_steps = (transient_m / ds_transient).ceil() as usize;
     for _ in 0..transient_steps {
         model.step_with::<false, LEDGER>(st, s, &mut out);
-        s += ds;
+        s += ds_transient;
     }
+    model.set_time_step_s(dt);
     if !st.q.iter().chain(st.v.iter()).all(|x| x.is_finite()) {
         return Err(DynamicsError::Diverged(s - s0).into());
     }
@@ -791,14 +829,19 @@ mod tests {
         let input = input_of(&section, &t, &vehicle, 3);
         let mut settings = fixed_distance(200.0);
         settings.dynamics.jacobian_refresh_s = 0.0;
-        let whole = run_section_on_track(&input, &settings, None, 1000.0, 0.0).unwrap();
+        let lead = |distance_m: f64| LeadIn {
+            distance_m,
+            time_step_s: settings.dynamics.time_step_s,
+        };
+        let whole = run_section_on_track(&input, &settings, None, 1000.0, lead(0.0)).unwrap();
         settings.distance_m = 100.0;
-        let first = run_section_on_track(&input, &settings, None, 1000.0, 0.0).unwrap();
+        let first = run_section_on_track(&input, &settings, None, 1000.0, lead(0.0)).unwrap();
         let from = Continuation {
             state: first.end_state.clone(),
             s_m: first.end_s_m,
         };
-        let second = run_section_on_track(&input, &settings, Some(&from), 1000.0, 0.0).unwrap();
+        let second =
+            run_section_on_track(&input, &settings, Some(&from), 1000.0, lead(0.0)).unwrap();
         assert_eq!(first.sampled_m + second.sampled_m, whole.sampled_m);
         assert_eq!(second.end_s_m, whole.end_s_m);
         let mut diff = 0.0;
@@ -821,20 +864,23 @@ mod tests {
             state: second.end_state.clone(),
             s_m: 950.0,
         };
-        let again = run_section_on_track(&input, &settings, Some(&late), 1000.0, 0.0).unwrap();
+        let again =
+            run_section_on_track(&input, &settings, Some(&late), 1000.0, lead(0.0)).unwrap();
         assert_eq!(again, first);
         // A stretch too short for the run is a settings error naming the field.
-        let short = run_section_on_track(&input, &settings, None, 120.0, 0.0).unwrap_err();
+        let short = run_section_on_track(&input, &settings, None, 120.0, lead(0.0)).unwrap_err();
         assert!(short.to_string().contains("continued_track_m"), "{short}");
         // A lead-in runs unsampled first: the run with 100 m of it samples what the second
         // of two plain continued runs samples (a new model for each run, as above), and
         // ends where that one ends.
-        let led = run_section_on_track(&input, &settings, Some(&from), 1000.0, 100.0).unwrap();
+        let led =
+            run_section_on_track(&input, &settings, Some(&from), 1000.0, lead(100.0)).unwrap();
         let after = Continuation {
             state: second.end_state.clone(),
             s_m: second.end_s_m,
         };
-        let third = run_section_on_track(&input, &settings, Some(&after), 1000.0, 0.0).unwrap();
+        let third =
+            run_section_on_track(&input, &settings, Some(&after), 1000.0, lead(0.0)).unwrap();
         assert_eq!(led.sampled_m, third.sampled_m);
         assert_eq!(led.end_s_m, third.end_s_m);
         let (mut diff, mut total) = (0.0, 0.0);
@@ -847,8 +893,51 @@ mod tests {
         assert!(total > 0.0);
         assert!(diff <= 1e-9 * total, "relative difference {}", diff / total);
         for bad in [-1.0, f64::NAN] {
-            let e = run_section_on_track(&input, &settings, Some(&from), 1000.0, bad).unwrap_err();
-            assert!(e.to_string().contains("continued_lead_in_m"), "{e}");
+            let e = run_section_on_track(&input, &settings, Some(&from), 1000.0, lead(bad));
+            let e = e.unwrap_err().to_string();
+            assert!(e.contains("continued_lead_in_m"), "{e}");
+        }
+        // The default 5 m lead-in on four times the step (`WearModelSettings::
+        // continued_lead_in_time_step_s`) ends where the fine one ends, and the 100 m it
+        // samples after it wear as after the fine one: the coarse steps damp the
+        // high-frequency part of the motion, which the sample's first metres restore.
+        // Measured +0.004 % here; the bound is the scatter of a rounding-level change
+        // on a flanging curve (≤ 0.3 %, `model`'s docs).
+        let fine = run_section_on_track(&input, &settings, Some(&from), 1000.0, lead(5.0));
+        let fine = fine.unwrap();
+        let coarse = LeadIn {
+            time_step_s: 4.0 * settings.dynamics.time_step_s,
+            ..lead(5.0)
+        };
+        let led_coarse = run_section_on_track(&input, &settings, Some(&from), 1000.0, coarse);
+        let led_coarse = led_coarse.unwrap();
+        // The same whole number of fine steps, summed in longer strides.
+        assert!(
+            (led_coarse.end_s_m - fine.end_s_m).abs() < 1e-9,
+            "{}",
+            led_coarse.end_s_m
+        );
+        assert_eq!(led_coarse.sampled_m, fine.sampled_m);
+        let mass = |r: &SectionRun| r.load.wear_mg_per_m.iter().flatten().sum::<f64>();
+        let change = mass(&led_coarse) / mass(&fine) - 1.0;
+        assert!(change.abs() < 3e-3, "wear {:+.3} %", 100.0 * change);
+        assert_ne!(
+            led_coarse.load, fine.load,
+            "the coarse lead-in is a different path"
+        );
+        for bad in [0.0, -1e-3, f64::INFINITY] {
+            let e = run_section_on_track(
+                &input,
+                &settings,
+                Some(&from),
+                1000.0,
+                LeadIn {
+                    time_step_s: bad,
+                    ..lead(5.0)
+                },
+            );
+            let e = e.unwrap_err().to_string();
+            assert!(e.contains("continued_lead_in_time_step_s"), "{e}");
         }
     }
 
@@ -920,11 +1009,12 @@ mod tests {
         let model = || model_of(&input, &irr, &settings).unwrap();
         let transient = settings.transient_m;
         let portable =
-            integrate::<true>(&mut model(), None, &input, &settings, s0, transient).unwrap();
+            integrate::<true>(&mut model(), None, &input, &settings, s0, (transient, None))
+                .unwrap();
         let mut m = model();
         let clone = crate::cpu::fastest(
             #[inline(always)]
-            || integrate::<true>(&mut m, None, &input, &settings, s0, transient),
+            || integrate::<true>(&mut m, None, &input, &settings, s0, (transient, None)),
         )
         .unwrap();
         let flanging = |w: &WheelsetDiagnostics| {
@@ -1235,6 +1325,7 @@ mod tests {
                     reach_mm,
                 }),
                 vec![],
+                0.0,
             )
             .unwrap()
         };
@@ -1312,6 +1403,61 @@ mod tests {
                     wheel.name(),
                     sec.radius_m
                 );
+            }
+        }
+    }
+
+    #[test]
+    fn midpoint_samples_keep_the_section_wear_within_half_a_percent() {
+        // The wear loop's tables (midpoints made from their neighbours where no contact
+        // jumps, `WEAR_TABLE_MIDPOINT_TOLERANCE_MM`) against every sample solved, on the
+        // cases of the table-step test: new S1002 (its tread contact jumps to the flange
+        // root) and a flank worn 3 mm deep, on the benchmark curve and a tight flanging
+        // one with irregularity, 400 m each. Measured 2026-12-25 (new R 600 m, R 400 m;
+        // worn R 600 m, R 400 m): −0.060 / −0.001 / +0.013 / +0.004 %, with 32 of 119,
+        // 36 of 143, 45 of 133 and 47 of 147 samples read made as midpoints. Without the
+        // contact angle's part of the test (`MIDPOINT_TAN_ANGLE_CHANGE`) new S1002 wore
+        // +1.46 % on the benchmark curve: two midpoints where its leading wheelset runs,
+        // its tread contact steepening towards the flange root. The bound is a third of
+        // the table step's own (1.5 %, the test above).
+        use crate::contact::geometry::{
+            TableSettings, TrackGeometry, WEAR_TABLE_MIDPOINT_TOLERANCE_MM, build_table,
+            s1002_with_flank_cut,
+        };
+        let rail = crate::profile::Profile::uic60();
+        let tables = |w: &crate::profile::Profile| {
+            [WEAR_TABLE_MIDPOINT_TOLERANCE_MM, 0.0].map(|midpoint_tolerance_mm| {
+                let settings = TableSettings {
+                    midpoint_tolerance_mm,
+                    ..TableSettings::default()
+                };
+                let m = crate::contact::hertz::Material::default();
+                build_table(w, w, &rail, &TrackGeometry::default(), &m, &settings).unwrap()
+            })
+        };
+        let settings = fixed_distance(400.0);
+        let v = VehicleParams::default();
+        for wheel in [
+            crate::profile::Profile::s1002(),
+            s1002_with_flank_cut(3.0, -38.0, 6.0),
+        ] {
+            for sec in [
+                curve(Some(600.0), 80.0, 60.0),
+                curve(Some(400.0), 60.0, 120.0),
+            ] {
+                let [mid, exact] = tables(&wheel);
+                let a = run(&mid, &sec, &settings, &v, None).load.total_mg_per_m();
+                let b = run(&exact, &sec, &settings, &v, None).load.total_mg_per_m();
+                let (made, read) = (mid.midpoint_count(), mid.solved_count());
+                assert!(
+                    (a / b - 1.0).abs() < 0.005,
+                    "{} R {:?}: {a} vs {b}",
+                    wheel.name(),
+                    sec.radius_m
+                );
+                assert_eq!(exact.midpoint_count(), 0);
+                // A fifth of what the run read at least, never a jump's two sides.
+                assert!(5 * made > read, "{made} of {read}");
             }
         }
     }
