@@ -1357,6 +1357,32 @@ mod tests {
         );
     }
 
+    /// The wheels and curves of the table-resolution tests: new S1002 (its tread contact
+    /// jumps to the flange root) and one whose flank is worn 3 mm deep; the benchmark
+    /// curve and a tight flanging one with irregularity.
+    fn resolution_cases() -> ([crate::profile::Profile; 2], [Section; 2]) {
+        let wheels = [
+            crate::profile::Profile::s1002(),
+            crate::contact::geometry::s1002_with_flank_cut(3.0, -38.0, 6.0),
+        ];
+        let sections = [
+            curve(Some(600.0), 80.0, 60.0),
+            curve(Some(400.0), 60.0, 120.0),
+        ];
+        (wheels, sections)
+    }
+
+    /// The table of a wheelset with two `wheel`s on UIC60 under `settings`.
+    fn tables_on_uic60(
+        wheel: &crate::profile::Profile,
+        settings: crate::contact::geometry::TableSettings,
+    ) -> WheelsetContactTable {
+        let rail = crate::profile::Profile::uic60();
+        let m = crate::contact::hertz::Material::default();
+        let track = crate::contact::geometry::TrackGeometry::default();
+        crate::contact::geometry::build_table(wheel, wheel, &rail, &track, &m, &settings).unwrap()
+    }
+
     #[test]
     fn halving_the_table_step_moves_the_section_wear_by_less_than_1_5_percent() {
         // The wear loop's tables (`WEAR_TABLE_STEP_MM`, 0.1 mm) against 0.05 mm ones, on a
@@ -1367,32 +1393,22 @@ mod tests {
         // 0.3548 / 0.3522; worn 0.5699 / 0.5695 / 0.5693 / 0.5693 and 0.8640 / 0.8620 /
         // 0.8608 / 0.8599: below 0.1 mm what is left is the ≈ 0.5–1 % scatter of any
         // small change on a flanging curve.
-        use crate::contact::geometry::{
-            TableSettings, TrackGeometry, WEAR_TABLE_STEP_MM, build_table, s1002_with_flank_cut,
-        };
-        let rail = crate::profile::Profile::uic60();
-        let tables = |w: &crate::profile::Profile| {
-            [WEAR_TABLE_STEP_MM, WEAR_TABLE_STEP_MM / 2.0].map(|step_mm| {
-                let settings = TableSettings {
-                    step_mm,
-                    ..TableSettings::default()
-                };
-                let m = crate::contact::hertz::Material::default();
-                build_table(w, w, &rail, &TrackGeometry::default(), &m, &settings).unwrap()
-            })
-        };
+        use crate::contact::geometry::{TableSettings, WEAR_TABLE_STEP_MM};
         let settings = fixed_distance(400.0);
         let v = VehicleParams::default();
-        for wheel in [
-            crate::profile::Profile::s1002(),
-            s1002_with_flank_cut(3.0, -38.0, 6.0),
-        ] {
-            let [default, fine] = tables(&wheel);
+        let (wheels, sections) = resolution_cases();
+        for wheel in wheels {
+            let [default, fine] = [WEAR_TABLE_STEP_MM, WEAR_TABLE_STEP_MM / 2.0].map(|step_mm| {
+                tables_on_uic60(
+                    &wheel,
+                    TableSettings {
+                        step_mm,
+                        ..TableSettings::default()
+                    },
+                )
+            });
             assert_eq!(fine.states().len(), 2 * default.states().len() - 1);
-            for sec in [
-                curve(Some(600.0), 80.0, 60.0),
-                curve(Some(400.0), 60.0, 120.0),
-            ] {
+            for sec in &sections {
                 let a = run(&default, &sec, &settings, &v, None)
                     .load
                     .total_mg_per_m();
@@ -1420,32 +1436,22 @@ mod tests {
         // +1.46 % on the benchmark curve: two midpoints where its leading wheelset runs,
         // its tread contact steepening towards the flange root. The bound is a third of
         // the table step's own (1.5 %, the test above).
-        use crate::contact::geometry::{
-            TableSettings, TrackGeometry, WEAR_TABLE_MIDPOINT_TOLERANCE_MM, build_table,
-            s1002_with_flank_cut,
-        };
-        let rail = crate::profile::Profile::uic60();
-        let tables = |w: &crate::profile::Profile| {
-            [WEAR_TABLE_MIDPOINT_TOLERANCE_MM, 0.0].map(|midpoint_tolerance_mm| {
-                let settings = TableSettings {
-                    midpoint_tolerance_mm,
-                    ..TableSettings::default()
-                };
-                let m = crate::contact::hertz::Material::default();
-                build_table(w, w, &rail, &TrackGeometry::default(), &m, &settings).unwrap()
-            })
-        };
+        use crate::contact::geometry::{TableSettings, WEAR_TABLE_MIDPOINT_TOLERANCE_MM};
         let settings = fixed_distance(400.0);
         let v = VehicleParams::default();
-        for wheel in [
-            crate::profile::Profile::s1002(),
-            s1002_with_flank_cut(3.0, -38.0, 6.0),
-        ] {
-            for sec in [
-                curve(Some(600.0), 80.0, 60.0),
-                curve(Some(400.0), 60.0, 120.0),
-            ] {
-                let [mid, exact] = tables(&wheel);
+        let (wheels, sections) = resolution_cases();
+        for wheel in wheels {
+            for sec in &sections {
+                // Fresh tables for each run: a table's midpoints are made as runs read it.
+                let [mid, exact] = [WEAR_TABLE_MIDPOINT_TOLERANCE_MM, 0.0].map(|tolerance| {
+                    tables_on_uic60(
+                        &wheel,
+                        TableSettings {
+                            midpoint_tolerance_mm: tolerance,
+                            ..TableSettings::default()
+                        },
+                    )
+                });
                 let a = run(&mid, &sec, &settings, &v, None).load.total_mg_per_m();
                 let b = run(&exact, &sec, &settings, &v, None).load.total_mg_per_m();
                 let (made, read) = (mid.midpoint_count(), mid.solved_count());
