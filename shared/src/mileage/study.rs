@@ -779,7 +779,9 @@ mod tests {
         // directions run afresh from the steady curving state at every step on its first
         // stretch until its rate settles (`continued_sample_m` = 0), no load reused
         // (`reuse_tolerance_mm` = 0); the built-in regional line at ΔS = 1500 km, seeds
-        // 0–11. Measured 2026-12-24 (model revision 13, 12.5 m updates after a 5 m
+        // 0–11. Measured 2026-12-25 (model revision 14, the lead-in on a 5 ms step and
+        // the tables' midpoints, `simulate --line` pairs): mean +0.91 ± 0.78 % (all 24
+        // seeds +0.90 ± 0.57 %). 2026-12-24 (model revision 13, 12.5 m updates after a 5 m
         // lead-in, `simulate --line` pairs): −0.0 / +2.3 / +1.9 / +0.9 / +3.2 / −2.6 /
         // −0.2 / +0.8 / +1.3 / +4.2 / −0.5 / +0.8 %, mean +0.99 ± 0.52 % (all 24 seeds
         // +1.08 ± 0.45 %). Revision 12 (25 m updates without a lead-in): +1.8 / +0.0 /
