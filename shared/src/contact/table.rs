@@ -279,9 +279,10 @@ struct Samples {
 /// Samples at odd multiples of the step (counted from shift 0, so a table and its
 /// mirror image agree) are the mean of their two neighbours where those two have their
 /// contact points within `tolerance_mm` of each other on wheel and rail, tread and
-/// flange (no contact jump between them): the table is then linear across both
-/// intervals, as a table of twice the step would be there, while every jump keeps the
-/// full resolution. 0: every sample solved.
+/// flange (no contact jump between them), and their contact angles' tangents within
+/// [`MIDPOINT_TAN_ANGLE_CHANGE`]: the table is then linear across both intervals, as a
+/// table of twice the step would be there, while every jump and every steepening
+/// contact keeps the full resolution. 0: every sample solved.
 #[derive(Clone, Copy, Debug, Default)]
 pub(crate) struct Midpoints {
     pub(crate) tolerance_mm: f64,
@@ -336,9 +337,7 @@ impl Samples {
             }
         })
     }
-}
 
-impl Samples {
     /// Sample j as the mean of its neighbours ([`Midpoints`]), if it is a midpoint and
     /// they allow it (their solves are made now where they have not been).
     fn midpoint(&self, j: usize) -> Option<Sample> {
@@ -361,7 +360,8 @@ impl Samples {
 
 impl Sample {
     /// The mean of `a` and `b` where no contact point moves by more than `tol` mm
-    /// between them on wheel or rail (tread and flange, each side), both were solved and
+    /// between them on wheel or rail (tread and flange, each side) and no contact angle's
+    /// tangent by more than [`MIDPOINT_TAN_ANGLE_CHANGE`], both were solved and
     /// their flange contacts are alike (both made, or both left open with a flange
     /// candidate on the same sides); else None.
     fn between(a: &Sample, b: &Sample, tol: f64) -> Option<Sample> {

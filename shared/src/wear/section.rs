@@ -1409,10 +1409,10 @@ mod tests {
             });
             assert_eq!(fine.states().len(), 2 * default.states().len() - 1);
             for sec in &sections {
-                let a = run(&default, &sec, &settings, &v, None)
+                let a = run(&default, sec, &settings, &v, None)
                     .load
                     .total_mg_per_m();
-                let b = run(&fine, &sec, &settings, &v, None).load.total_mg_per_m();
+                let b = run(&fine, sec, &settings, &v, None).load.total_mg_per_m();
                 assert!(
                     (a / b - 1.0).abs() < 0.015,
                     "{} R {:?}: {a} vs {b}",
@@ -1452,8 +1452,8 @@ mod tests {
                         },
                     )
                 });
-                let a = run(&mid, &sec, &settings, &v, None).load.total_mg_per_m();
-                let b = run(&exact, &sec, &settings, &v, None).load.total_mg_per_m();
+                let a = run(&mid, sec, &settings, &v, None).load.total_mg_per_m();
+                let b = run(&exact, sec, &settings, &v, None).load.total_mg_per_m();
                 let (made, read) = (mid.midpoint_count(), mid.solved_count());
                 assert!(
                     (a / b - 1.0).abs() < 0.005,
