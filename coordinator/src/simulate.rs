@@ -48,6 +48,12 @@ pub struct LineArgs {
     /// the paper realization; or the scenario's `sweep.early_stop_at_mean_rate`).
     #[arg(long)]
     pub early_stop_own_rate: bool,
+    /// Run every section kind in both directions of travel, also where the reversed
+    /// vehicle's run is the exact mirror image of a forward one (fore-aft symmetric
+    /// profiles on a line shuttled A→B→A; the default then takes it from the forward
+    /// run, half the section runs; or the scenario's `sweep.mirror_reversed_runs`).
+    #[arg(long)]
+    pub run_both_directions: bool,
     /// Distance each load update of a section kind samples, m, going on from the kind's
     /// previous run on the next piece of its track (default 12.5, or the scenario's
     /// `sweep.continued_sample_m`); 0: every update afresh from the steady curving state
@@ -143,6 +149,9 @@ pub fn load(source: &LineArgs, line_mode: bool) -> Result<(Study, Option<Scenari
     }
     if source.early_stop_own_rate {
         m.early_stop_at_mean_rate = false;
+    }
+    if source.run_both_directions {
+        m.mirror_reversed_runs = false;
     }
     if let Some(sample) = source.continued_sample_m {
         if !(sample.is_finite() && sample >= 0.0) {

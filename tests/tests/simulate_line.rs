@@ -84,12 +84,14 @@ fn simulate_line_json_reports_an_interpolated_mileage_and_its_governing_conditio
 }
 
 #[test]
-fn load_reuse_is_on_by_default_set_in_the_scenario_and_overridden_on_the_command_line() {
+fn reuse_and_mirroring_are_on_by_default_set_in_the_scenario_and_overridden_on_the_command_line() {
     // The paper scenario's fast line 3 (mostly straight: tread wear only, the profiles
     // move by hundredths of a millimetre per 500 km step), capped at 5000 km: at the
-    // default 0.1 mm the first step's loads serve the whole run (measured: 6 section
-    // runs, 54 loads reused); the scenario's 0 is the naive loop, every load computed
-    // every step, and the flag's 0.1 overrides the file.
+    // default 0.1 mm the first step's loads serve the whole run, and the reversed
+    // vehicle's loads are the forward ones of the other hand, wheelsets end for end
+    // (measured: 3 section runs, 27 loads reused, 30 mirrored); the scenario's 0 and
+    // false are the naive loop, every load of both directions computed every step, and
+    // the flags override the file.
     let dir = scratch_dir("simulate_reuse");
     let toml = include_str!("../../shared/scenarios/paper.toml");
     let capped = toml
@@ -100,18 +102,26 @@ fn load_reuse_is_on_by_default_set_in_the_scenario_and_overridden_on_the_command
         )
         .replacen("snapshot_km = [24000.0] ", "snapshot_km = [2000.0] ", 1);
     assert!(capped.contains("= 5000.0 ") && capped.contains("= [2000.0] "));
-    let naive = capped.replacen(
-        "# reuse_tolerance_mm = 0.0 ",
-        "reuse_tolerance_mm = 0.0 ",
-        1,
-    );
+    let naive = capped
+        .replacen(
+            "# reuse_tolerance_mm = 0.0 ",
+            "reuse_tolerance_mm = 0.0 ",
+            1,
+        )
+        .replacen(
+            "# mirror_reversed_runs = false ",
+            "mirror_reversed_runs = false ",
+            1,
+        );
     assert!(naive.contains("\nreuse_tolerance_mm = 0.0 "));
+    assert!(naive.contains("\nmirror_reversed_runs = false "));
     let write = |name: &str, text: &str| {
         let path = dir.join(name);
         std::fs::write(&path, text).expect("write the scenario");
         path
     };
     let (default_file, naive_file) = (write("default.toml", &capped), write("naive.toml", &naive));
+    // (loads reused, loads mirrored, section runs) of a run.
     let run = |scenario: &std::path::Path, extra: &[&str]| {
         let mut args = vec![
             "simulate",
@@ -128,31 +138,46 @@ fn load_reuse_is_on_by_default_set_in_the_scenario_and_overridden_on_the_command
         let (ok, stdout, stderr) = run_wheelwear(&args);
         assert!(ok, "stderr: {stderr}");
         let v: serde_json::Value = serde_json::from_str(stdout.trim()).expect("JSON output");
-        let reused: u64 = v["per_step"]
-            .as_array()
-            .expect("per_step")
-            .iter()
-            .map(|s| s["loads_reused"].as_u64().expect("loads_reused"))
-            .sum();
+        let sum = |key: &str| -> u64 {
+            v["per_step"]
+                .as_array()
+                .expect("per_step")
+                .iter()
+                .map(|s| s[key].as_u64().expect(key))
+                .sum()
+        };
         let runs = v["cost"]["section_runs"].as_u64().expect("section_runs");
         assert_eq!(v["capped"], true, "{v}");
         assert_eq!(v["steps"], 10, "{v}");
-        (reused, runs)
+        (sum("loads_reused"), sum("loads_mirrored"), runs)
     };
-    let (naive_reused, naive_runs) = run(&naive_file, &[]);
-    assert_eq!(naive_reused, 0);
+    let (reused, mirrored, naive_runs) = run(&naive_file, &[]);
+    assert_eq!((reused, mirrored), (0, 0));
     // 10 steps × 6 section kinds (straight and R 3000 m both hands, two directions).
-    assert!(naive_runs >= 50, "{naive_runs} runs");
-    for (reused, runs) in [
-        run(&default_file, &[]),
-        run(&naive_file, &["--reuse-tolerance-mm", "0.1"]),
-    ] {
-        assert!(
-            reused > naive_runs / 2,
-            "{reused} of {naive_runs} loads reused"
-        );
-        assert_eq!(runs + reused, naive_runs);
-    }
+    assert_eq!(naive_runs, 60);
+    // Reuse alone (the flag over the file's 0), then mirroring alone (the file's 0
+    // reuse with the default mirroring).
+    let (reused, mirrored, runs) = run(&naive_file, &["--reuse-tolerance-mm", "0.1"]);
+    assert_eq!(mirrored, 0);
+    assert!(
+        reused > naive_runs / 2,
+        "{reused} of {naive_runs} loads reused"
+    );
+    assert_eq!(runs + reused, naive_runs);
+    let (reused, mirrored, runs) = run(&default_file, &["--reuse-tolerance-mm", "0"]);
+    assert_eq!((reused, mirrored, runs), (0, 30, 30));
+    // Both by default; the flag runs both directions again.
+    let (reused, mirrored, runs) = run(&default_file, &[]);
+    assert_eq!(mirrored, 30);
+    assert!(runs < 10, "{runs} runs");
+    assert_eq!(runs + reused + mirrored, naive_runs);
+    let (reused, mirrored, runs) = run(&default_file, &["--run-both-directions"]);
+    assert_eq!(mirrored, 0);
+    assert!(
+        reused > naive_runs / 2,
+        "{reused} of {naive_runs} loads reused"
+    );
+    assert_eq!(runs + reused, naive_runs);
 }
 
 /// `simulate` with `args` fails with one error line that contains every `part`.

@@ -27,7 +27,10 @@ pub fn round_trip_lengths(sections_a_to_b: &[Section]) -> Vec<TravelLength> {
     for s in sections_a_to_b {
         *acc.entry((s.kind(), Orientation::Forward)).or_insert(0.0) += s.length_m;
     }
-    for s in sections_a_to_b.iter().rev() {
+    // B→A meets the sections in reverse, but its lengths are summed in the A→B order
+    // too, so a kind's reversed length is its mirror image's forward length to the bit
+    // (`MileageSettings::mirror_reversed_runs` asks for that).
+    for s in sections_a_to_b {
         *acc.entry((s.reversed().kind(), Orientation::Reversed))
             .or_insert(0.0) += s.length_m;
     }

@@ -659,6 +659,61 @@ mod tests {
     }
 
     #[test]
+    fn the_reversed_run_of_fore_aft_symmetric_profiles_is_the_forward_run_of_the_other_hand_end_for_end()
+     {
+        // Wheelset w's (left, right) profiles are wheelset 3 − w's, every wheelset's
+        // left unlike its right: the reversed vehicle's running order meets the mirror
+        // images of the forward one's tables, so on perfect track its loads on a
+        // right-hand curve are the forward loads on a left-hand one with the wheelsets
+        // end for end (`MileageSettings::mirror_reversed_runs`), to the rounding of the
+        // dynamics (the hand test's 1e-6). With unlike ends they are not.
+        use crate::track::irregularity::IrregularityLevel;
+        use crate::wear::step::fore_aft;
+        let mut settings = WearModelSettings::default();
+        settings.section.distance_m = 100.0;
+        settings.section.convergence_tolerance = 0.0;
+        settings.section.irregularity.level = IrregularityLevel::None;
+        settings.continued_sample_m = 0.0;
+        let kind = curve_kind();
+        let [a, b, c, d] = [0.05, 0.4, 0.15, 0.3].map(hollowed);
+        let loads = |wheels: &[Profile]| {
+            let mut m = model(settings.clone());
+            m.set_profiles(wheels).unwrap();
+            let reversed = m.wear_load(&kind, Orientation::Reversed).unwrap();
+            let forward = m.wear_load(&kind.reversed(), Orientation::Forward).unwrap();
+            (reversed, forward)
+        };
+        let worst_difference = |(r, f): &(WheelWearLoads, WheelWearLoads)| {
+            let mut worst = 0.0f64;
+            for v in 0..8 {
+                let (x, y) = (&r.wear_mg_per_m[v], &f.wear_mg_per_m[fore_aft(v, 8)]);
+                let peak = x.iter().chain(y).cloned().fold(0.0, f64::max);
+                for (p, q) in x.iter().zip(y) {
+                    worst = worst.max((p - q).abs() / peak);
+                }
+            }
+            worst
+        };
+        let symmetric = [&a, &b, &c, &d, &c, &d, &a, &b].map(|p| p.clone());
+        let pair = loads(&symmetric);
+        assert!(pair.0.wheel_total_mg_per_m(7) > 0.0);
+        let worst = worst_difference(&pair);
+        assert!(worst <= 1e-6, "worst element {worst} of its wheel's peak");
+        for v in 0..8 {
+            let (x, y) = (
+                &pair.0.max_rail_curvature_per_mm[v],
+                &pair.1.max_rail_curvature_per_mm[fore_aft(v, 8)],
+            );
+            for (p, q) in x.iter().zip(y) {
+                assert!((p - q).abs() <= 1e-9, "wheel {v}: {p} vs {q}");
+            }
+        }
+        let unlike = [&a, &b, &c, &d, &d, &c, &b, &a].map(|p| p.clone());
+        let worst = worst_difference(&loads(&unlike));
+        assert!(worst > 0.01, "unlike ends differ: {worst}");
+    }
+
+    #[test]
     fn a_continued_sample_longer_than_its_track_or_negative_is_refused_by_name() {
         let refused = |sample: f64| {
             let settings = WearModelSettings {

@@ -78,6 +78,7 @@ pub fn result_json(r: &MileageResult) -> Value {
                 "smoothing_bound_hit": s.smoothing_bound_hit,
                 "loads_computed": s.loads_computed,
                 "loads_reused": s.loads_reused,
+                "loads_mirrored": s.loads_mirrored,
                 "updates": s.updates,
                 "update_bound_hit": s.update_bound_hit,
                 "updates_rejected": s.updates_rejected,

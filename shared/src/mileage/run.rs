@@ -6,7 +6,8 @@
 //! 1. lengths l_j of the step per section kind and direction;
 //! 2. wear loads w_ij of every kind with the current profiles (computed, or reused
 //!    while the profiles are expected to have moved by less than `reuse_tolerance_mm`
-//!    since);
+//!    since, or for the reversed vehicle taken from the forward run of the other hand
+//!    while the profiles are fore-aft symmetric, `mirror_reversed_runs`);
 //! 3. W_i = Σ_j w_ij l_j per wheel (eq 8);
 //! 4. Δr_i = W_i/(ρ·2π·r_i·Δy) (eq 9), smoothed (section 2.4), worn profile (eq 10);
 //! 5. Sh, Sd, qR, hollow of every wheel; μ_k where a condition is crossed.
@@ -22,7 +23,8 @@ use crate::profile::{MeasureSettings, Profile, WheelMeasures};
 use crate::track::section::SectionKind;
 use crate::wear::smoothing::{SmoothingSettings, smooth_wear_depth, valley_curvatures_per_mm};
 use crate::wear::step::{
-    Orientation, StepWear, WHEEL_STEEL_DENSITY_KG_PER_M3, WheelWearLoads, radius_decrements_mm,
+    Orientation, StepWear, WHEEL_STEEL_DENSITY_KG_PER_M3, WheelWearLoads, fore_aft,
+    radius_decrements_mm,
 };
 
 /// The section wear loads for the wear loop: the dynamics behind a small interface.
@@ -106,6 +108,19 @@ pub struct MileageSettings {
     /// (`WearModelSettings::continued_sample_m` = 0, and a kind's first run): a continued
     /// update samples its fixed distance.
     pub early_stop_at_mean_rate: bool,
+    /// Take the loads of the vehicle running reversed on a kind from its forward run on
+    /// the kind of the other hand, wheelsets taken end for end, while the vehicle's
+    /// profiles are fore-aft symmetric (wheelset w's left and right profiles equal, bit
+    /// for bit, to wheelset n − 1 − w's) and the step runs every kind as far in each
+    /// direction as its mirror image in the other (a line shuttled A→B→A); default true.
+    /// Then the reversed vehicle's running order meets exactly the mirror images of the
+    /// forward one's contact tables, so its run on a kind is the mirror image of the
+    /// forward run on the other hand (the model has no handedness: test
+    /// `a_left_hand_curve_is_the_mirror_image_of_the_right_hand_one`), its irregularity a
+    /// mirrored realization of the same process. Half the section runs, and the step's
+    /// wear stays fore-aft symmetric, so the profiles do. False: every direction run
+    /// (the naive loop).
+    pub mirror_reversed_runs: bool,
     /// Largest wear depth along the profile normal that one profile update may remove
     /// from any wheel, mm (default 0: no bound, every step is one update as in the
     /// paper). Above it the step is split: that share of the step's distance is worn,
@@ -152,6 +167,7 @@ impl Default for MileageSettings {
             nominal_radius_mm: 460.0,
             reuse_tolerance_mm: 0.1,
             early_stop_at_mean_rate: true,
+            mirror_reversed_runs: true,
             max_update_depth_mm: 0.0,
             max_updates_per_step: 1024,
             update_tolerance_mm: 0.0,
@@ -234,9 +250,13 @@ pub struct StepRecord {
     /// Most smoothing rounds any wheel needed; whether any hit the bound.
     pub smoothing_rounds: usize,
     pub smoothing_bound_hit: bool,
-    /// Section-kind wear loads computed by the model / reused from earlier steps.
+    /// Section-kind wear loads computed by the model / reused from earlier steps /
+    /// taken for the reversed vehicle from the forward run of the kind's mirror image
+    /// (`MileageSettings::mirror_reversed_runs`).
     pub loads_computed: usize,
     pub loads_reused: usize,
+    #[serde(default)]
+    pub loads_mirrored: usize,
     /// Profile updates the step took (1 unless `max_update_depth_mm` or
     /// `update_tolerance_mm` split it), and whether one had to exceed that depth or
     /// tolerance (`max_updates_per_step` reached, or the error control gave up).
@@ -508,6 +528,7 @@ pub fn wear_to_exhaustion(
     let policy = LoadPolicy {
         reuse_mm,
         mean_rate_floor: settings.early_stop_at_mean_rate,
+        mirror_reversed: settings.mirror_reversed_runs,
     };
     // Length of the next error-controlled update, km.
     let mut update_km = settings.step_km;
@@ -537,9 +558,14 @@ pub fn wear_to_exhaustion(
             };
             // Distance run at the update's start, km.
             let at_km = step_start_km + worn_share * settings.step_km;
-            let (mut step, fresh) = loads_of(model, &cache, &run, &current, share, at_km, policy)?;
+            let UpdateLoads {
+                mut step,
+                fresh,
+                mirrored,
+            } = loads_of(model, &cache, &run, &current, share, at_km, policy)?;
             totals.computed += fresh.len();
-            totals.reused += run.iter().filter(|t| t.metres > 0.0).count() - fresh.len();
+            totals.mirrored += mirrored;
+            totals.reused += run.iter().filter(|t| t.metres > 0.0).count() - fresh.len() - mirrored;
             cache.extend(fresh);
             let mut update = smooth_step(&current, &step, &design, settings)?;
             let mut share = share;
@@ -561,7 +587,11 @@ pub fn wear_to_exhaustion(
             if control {
                 // The same update worn with the loads of the profiles it produced; they
                 // enter the cache only if the update is accepted.
-                let (end, end_loads) = loads_of(
+                let UpdateLoads {
+                    step: end,
+                    fresh: end_loads,
+                    ..
+                } = loads_of(
                     model,
                     &cache,
                     &run,
@@ -681,6 +711,7 @@ pub fn wear_to_exhaustion(
             smoothing_bound_hit: totals.bound_hit,
             loads_computed: totals.computed,
             loads_reused: totals.reused,
+            loads_mirrored: totals.mirrored,
             updates: totals.updates,
             update_bound_hit: totals.update_bound_hit,
             updates_rejected: totals.rejected,
@@ -783,6 +814,18 @@ fn smooth_step(
     };
     for (w, p) in current.iter().enumerate() {
         let z = p.z_mm();
+        // A wheel with the same profile and wear as one before it (the two ends of a
+        // fore-aft symmetric vehicle) is worn and smoothed the same: its result.
+        let twin = (0..w).find(|&t| {
+            current[t].z_mm() == z
+                && step.mass_mg[t] == step.mass_mg[w]
+                && step.max_rail_curvature_per_mm[t] == step.max_rail_curvature_per_mm[w]
+        });
+        if let Some(t) = twin {
+            let q = u.profiles[t].clone();
+            u.profiles.push(q);
+            continue;
+        }
         let dy = p.dy_mm();
         let radius: Vec<f64> = z.iter().map(|x| settings.nominal_radius_mm + x).collect();
         let dr = radius_decrements_mm(&step.mass_mg[w], &radius, dy, settings.density_kg_per_m3);
@@ -827,12 +870,16 @@ struct LoadPolicy {
     reuse_mm: f64,
     /// Stop early against the step's mean rate (`early_stop_at_mean_rate`).
     mean_rate_floor: bool,
+    /// Reversed loads from mirrored forward ones where that is exact
+    /// (`mirror_reversed_runs`).
+    mirror_reversed: bool,
 }
 
 /// The wear of `share` of a step's lengths `run`, starting `at_km`, with the loads of
 /// `profiles`: cached loads where they hold there ([`CachedLoad::holds_at`]), the
 /// model's otherwise. Returns the newly computed loads for the caller to cache, each
-/// with the rate the profiles moved at since the kind's load before.
+/// with the rate the profiles moved at since the kind's load before, and how many of
+/// the lengths took a mirrored forward load (`LoadPolicy::mirror_reversed`).
 fn loads_of(
     model: &mut dyn SectionWearModel,
     cache: &BTreeMap<LoadKey, CachedLoad>,
@@ -841,19 +888,27 @@ fn loads_of(
     share: f64,
     at_km: f64,
     policy: LoadPolicy,
-) -> Result<(StepWear, Vec<(LoadKey, CachedLoad)>), MileageError> {
+) -> Result<UpdateLoads, MileageError> {
     let LoadPolicy {
         reuse_mm,
         mean_rate_floor,
+        mirror_reversed,
     } = policy;
     let Some(first) = profiles.first() else {
         return Err(MileageError::NoWheels);
     };
-    // Per length of the run: its cached loads, or its place among the loads to compute.
+    let mirrored = mirror_reversed && fore_aft_symmetric(profiles) && mirror_image_lengths(run);
+    // Per length of the run: its cached loads, or its place among the loads to compute,
+    // and whether it takes them end for end (a reversed kind from its mirror image).
     let mut wanted: Vec<LoadKey> = Vec::new();
-    let mut plan: Vec<(f64, Result<&WheelWearLoads, usize>)> = Vec::new();
+    let mut plan: Vec<(f64, Result<&WheelWearLoads, usize>, bool)> = Vec::new();
     for t in run.iter().filter(|t| t.metres > 0.0) {
-        let key = (t.kind, t.orientation);
+        let end_for_end = mirrored && t.orientation == Orientation::Reversed;
+        let key = if end_for_end {
+            (t.kind.reversed(), Orientation::Forward)
+        } else {
+            (t.kind, t.orientation)
+        };
         let source = match cache.get(&key) {
             Some(c)
                 if c.computed_on(profiles) || (reuse_mm > 0.0 && c.holds_at(at_km, reuse_mm)) =>
@@ -865,14 +920,14 @@ fn loads_of(
                 wanted.len() - 1
             })),
         };
-        plan.push((t.metres, source));
+        plan.push((t.metres, source, end_for_end));
     }
     let computed = if wanted.is_empty() {
         Vec::new()
     } else {
         model.set_profiles(profiles)?;
         model.set_early_stop_floor(if mean_rate_floor {
-            mean_cached_rate_mg_per_m(cache, run)
+            mean_cached_rate_mg_per_m(cache, run, mirrored)
         } else {
             0.0
         });
@@ -888,12 +943,25 @@ fn loads_of(
     // Summed in the run's order whichever loads were computed, so the step is the same
     // for any split between computed and reused ones.
     let mut step = StepWear::new(first.y0_mm(), first.dy_mm(), profiles.len(), first.len());
-    for (metres, source) in plan {
+    let mirrored_lengths = plan
+        .iter()
+        .filter(|(_, _, end_for_end)| *end_for_end)
+        .count();
+    for (metres, source, end_for_end) in plan {
         let loads = match source {
             Ok(cached) => cached,
             Err(i) => &computed[i],
         };
-        step.add(loads, metres * share)?;
+        if end_for_end {
+            step.add_end_for_end(loads, metres * share)?;
+        } else {
+            step.add(loads, metres * share)?;
+        }
+    }
+    if mirrored {
+        // Wheelsets w and n − 1 − w received the same terms in another order: equal
+        // sums but for rounding, which would end the symmetry after one step.
+        step.make_fore_aft_symmetric();
     }
     let z_mm: Vec<Vec<f64>> = profiles.iter().map(|p| p.z_mm().to_vec()).collect();
     let fresh = wanted
@@ -915,16 +983,67 @@ fn loads_of(
             )
         })
         .collect();
-    Ok((step, fresh))
+    Ok(UpdateLoads {
+        step,
+        fresh,
+        mirrored: mirrored_lengths,
+    })
+}
+
+/// What [`loads_of`] found: the update's wear, the loads it computed (to cache), and
+/// how many lengths took a mirrored forward load.
+struct UpdateLoads {
+    step: StepWear,
+    fresh: Vec<(LoadKey, CachedLoad)>,
+    mirrored: usize,
+}
+
+/// Whether wheelset w's (left, right) profiles are wheelset n − 1 − w's, bit for bit.
+fn fore_aft_symmetric(profiles: &[Profile]) -> bool {
+    let n = profiles.len();
+    n.is_multiple_of(2)
+        && (0..n).all(|v| {
+            let u = fore_aft(v, n);
+            let (a, b) = (&profiles[v], &profiles[u]);
+            a.y0_mm() == b.y0_mm() && a.dy_mm() == b.dy_mm() && a.z_mm() == b.z_mm()
+        })
+}
+
+/// Whether every kind is run as far reversed as its mirror image (the other hand) is
+/// run forward, and the other way round, to the bit.
+fn mirror_image_lengths(run: &[TravelLength]) -> bool {
+    let metres = |kind: SectionKind, o: Orientation| -> f64 {
+        run.iter()
+            .filter(|t| t.kind == kind && t.orientation == o && t.metres > 0.0)
+            .map(|t| t.metres)
+            .sum()
+    };
+    run.iter().filter(|t| t.metres > 0.0).all(|t| {
+        let other = match t.orientation {
+            Orientation::Forward => Orientation::Reversed,
+            Orientation::Reversed => Orientation::Forward,
+        };
+        metres(t.kind.reversed(), other) == metres(t.kind, t.orientation)
+    })
 }
 
 /// Distance-weighted mean wear mass rate of the lengths `run` over the kinds that have
 /// loads in `cache` (their last computed ones, whatever the profiles have moved since),
-/// mg/m of vehicle travel; 0 where none has.
-fn mean_cached_rate_mg_per_m(cache: &BTreeMap<LoadKey, CachedLoad>, run: &[TravelLength]) -> f64 {
+/// mg/m of vehicle travel; 0 where none has. `mirrored`: the reversed kinds take their
+/// mirror images' forward loads (which carry the same total rate).
+fn mean_cached_rate_mg_per_m(
+    cache: &BTreeMap<LoadKey, CachedLoad>,
+    run: &[TravelLength],
+    mirrored: bool,
+) -> f64 {
     let (mut mass, mut metres) = (0.0, 0.0);
     for t in run.iter().filter(|t| t.metres > 0.0) {
-        if let Some(c) = cache.get(&(t.kind, t.orientation)) {
+        let key = if mirrored && t.orientation == Orientation::Reversed {
+            (t.kind.reversed(), Orientation::Forward)
+        } else {
+            (t.kind, t.orientation)
+        };
+        if let Some(c) = cache.get(&key) {
             let rate: f64 = c.loads.wear_mg_per_m.iter().flatten().sum();
             mass += rate * t.metres;
             metres += t.metres;
@@ -979,6 +1098,7 @@ struct StepTotals {
     excess_before: f64,
     computed: usize,
     reused: usize,
+    mirrored: usize,
     updates: usize,
     update_bound_hit: bool,
     rejected: usize,
@@ -996,6 +1116,7 @@ impl StepTotals {
             excess_before: 0.0,
             computed: 0,
             reused: 0,
+            mirrored: 0,
             updates: 0,
             update_bound_hit: false,
             rejected: 0,
@@ -1117,6 +1238,87 @@ mod tests {
     }
 
     #[test]
+    fn mirrored_reversed_loads_halve_the_runs_and_keep_the_vehicle_fore_aft_symmetric() {
+        // The band model's reversed load on a kind is exactly its forward load on the
+        // other hand, wheelsets end for end, as the dynamics' is for fore-aft symmetric
+        // profiles: taking it from there must give the same wear with half the calls.
+        let p = Profile::s1002();
+        let settings = MileageSettings {
+            keep_profiles: true,
+            reuse_tolerance_mm: 0.0,
+            ..Default::default()
+        };
+        assert!(settings.mirror_reversed_runs);
+        let (mut mirrored, mut both) = (model(&p), model(&p));
+        let a = run(&settings, &mut mirrored);
+        let both_ways = MileageSettings {
+            mirror_reversed_runs: false,
+            ..settings.clone()
+        };
+        let b = run(&both_ways, &mut both);
+        let (ma, mb) = (a.mileage_km.unwrap(), b.mileage_km.unwrap());
+        assert!((ma - mb).abs() <= 1e-9 * mb, "{ma} vs {mb}");
+        assert_eq!(a.steps.len(), b.steps.len());
+        // Nine kinds each way on the built-in line.
+        assert_eq!(both.calls, 18 * b.steps.len());
+        assert_eq!(mirrored.calls, 9 * a.steps.len());
+        for s in &a.steps {
+            assert_eq!(
+                (s.loads_computed, s.loads_mirrored),
+                (9, 9),
+                "step {}",
+                s.step
+            );
+            let z = s.profiles_z_mm.as_ref().unwrap();
+            for v in 0..8 {
+                assert_eq!(z[v], z[fore_aft(v, 8)], "step {} wheel {v}", s.step);
+            }
+        }
+        assert!(b.steps.iter().all(|s| s.loads_mirrored == 0));
+    }
+
+    #[test]
+    fn reversed_loads_are_not_mirrored_for_unlike_ends_or_unlike_directions() {
+        let p = Profile::s1002();
+        let settings = MileageSettings {
+            reuse_tolerance_mm: 0.0,
+            distance_cap_km: 3000.0,
+            ..Default::default()
+        };
+        let line = regional_line();
+        // The last wheelset's right wheel a little worn: the ends differ.
+        let mut wheels = vec![p.clone(); 8];
+        let z: Vec<f64> = p.z_mm().iter().map(|z| z - 0.01).collect();
+        wheels[7] = p.with_heights(z).unwrap();
+        let mut m = model(&p);
+        let r = wear_to_exhaustion(&mut m, &wheels, &settings, |_, _| {
+            Ok(step_lengths(&line, 1500.0))
+        })
+        .unwrap();
+        assert_eq!(m.calls, 18 * r.steps.len());
+        assert!(r.steps.iter().all(|s| s.loads_mirrored == 0));
+        // Like ends, but the B→A trip a metre shorter on one kind.
+        let mut m = model(&p);
+        let new = vec![p.clone(); 8];
+        let r = wear_to_exhaustion(&mut m, &new, &settings, |_, _| {
+            let mut l = step_lengths(&line, 1500.0);
+            let last = l.len() - 1;
+            assert_eq!(l[last].orientation, Orientation::Reversed);
+            l[last].metres -= 1.0;
+            Ok(l)
+        })
+        .unwrap();
+        assert_eq!(m.calls, 18 * r.steps.len());
+        // And a step of like ends and directions mirrors them.
+        let mut m = model(&p);
+        let r = wear_to_exhaustion(&mut m, &new, &settings, |_, _| {
+            Ok(step_lengths(&line, 1500.0))
+        })
+        .unwrap();
+        assert_eq!(m.calls, 9 * r.steps.len());
+    }
+
+    #[test]
     fn every_step_removes_the_section_wear_mass_from_the_profile() {
         let p = Profile::s1002();
         let settings = MileageSettings {
@@ -1209,8 +1411,10 @@ mod tests {
         // within it would hold loads over two updates, and under error control would
         // give the end loads of a short update the start profiles' loads (no error seen).
         let p = Profile::s1002();
+        // Both directions run, so that every length of a step is a load of its own.
         let capped = MileageSettings {
             distance_cap_km: 6000.0,
+            mirror_reversed_runs: false,
             ..Default::default()
         };
         assert!(capped.reuse_tolerance_mm >= 0.02);
@@ -1507,8 +1711,15 @@ mod tests {
         assert!(r.capped && r.mileage_km.is_none() && r.governing.is_none());
         assert_eq!(r.distance_km, 30_000.0);
         assert_eq!(r.steps.len(), 20);
-        // Unchanged profiles: the loads of step 1 are reused for all later steps.
-        assert_eq!(m.calls, step_lengths(&regional_line(), 1500.0).len());
+        // Unchanged profiles: the loads of step 1 are reused for all later steps, and
+        // the reversed vehicle's are the forward ones of the other hand.
+        let lengths = step_lengths(&regional_line(), 1500.0);
+        assert_eq!(2 * m.calls, lengths.len());
+        assert!(
+            r.steps
+                .iter()
+                .all(|s| s.loads_mirrored == lengths.len() / 2)
+        );
     }
 
     #[test]

@@ -74,6 +74,7 @@ impl Study {
             update_tolerance_mm: s.sweep.update_tolerance_mm,
             reuse_tolerance_mm: s.sweep.reuse_tolerance_mm,
             early_stop_at_mean_rate: s.sweep.early_stop_at_mean_rate,
+            mirror_reversed_runs: s.sweep.mirror_reversed_runs,
             distance_cap_km: s.sweep.distance_cap_km,
             snapshot_km: s.sweep.snapshot_km.clone(),
             limits: s.limits,
@@ -797,8 +798,29 @@ mod tests {
         let pairs = pairs_against_default(&cases, |n| {
             n.model.continued_sample_m = 0.0;
             n.mileage.reuse_tolerance_mm = 0.0;
+            n.mileage.mirror_reversed_runs = false;
         });
         assert_the_mileage_is_kept(&pairs, |c| c.simulated_km, 0.9);
+    }
+
+    #[test]
+    fn mirroring_the_reversed_runs_on_the_built_in_line_moves_the_mileage_by_less_than_2_percent() {
+        // The reversed vehicle's loads taken from the forward runs of the other hand
+        // (`mirror_reversed_runs`, exact for the fore-aft symmetric profiles it keeps:
+        // test `the_reversed_run_of_fore_aft_symmetric_profiles_is_the_forward_run_of_the_
+        // other_hand_end_for_end`) against both directions run, every other default
+        // kept; the built-in regional line at ΔS = 1500 km, seeds 0–11. Measured
+        // 2026-12-25 (model revision 15, `simulate --line` pairs): seeds 0–11 +0.41 ±
+        // 0.94 %, 0–23 +1.08 ± 0.67 %, with 828 section runs a run against 1 712. The
+        // shift is the worst wheel's: run both ways, the two ends' leading wheels wear
+        // apart by their samples' noise (0.35 mm of flange at the end, seeds 0–23) and M
+        // takes the lower; mirrored, both ends wear alike, and against the mean of the
+        // two ends' mileages the seeds move by −0.63 ± 0.56 %. ~1 min on 2 cores.
+        assert!(Study::default().mileage.mirror_reversed_runs);
+        let line = regional_line();
+        let cases = line_seeds_0_to_11(&line);
+        let pairs = pairs_against_default(&cases, |n| n.mileage.mirror_reversed_runs = false);
+        assert_reuse_keeps_the_mileage(&pairs, 0.4);
     }
 
     #[test]

@@ -114,8 +114,11 @@ fn rejected(key: String, e: &dyn std::fmt::Display) -> Invalid {
 /// 5 m lead-in (`sweep.continued_sample_m`, `sweep.continued_lead_in_m`); 14 that
 /// lead-in on a 5 ms step (`sweep.continued_lead_in_time_step_s`) and the contact
 /// tables' midpoint samples made from their neighbours where no contact jumps between
-/// them (`contact.table_midpoint_tolerance_mm`).
-pub const MODEL_REVISION: u32 = 14;
+/// them (`contact.table_midpoint_tolerance_mm`); 15 the reversed vehicle's loads taken
+/// from the forward runs of the other hand while the profiles are fore-aft symmetric
+/// and the step runs both directions alike (`sweep.mirror_reversed_runs`: a line's
+/// results change, the operation process's realizations are the same bit for bit).
+pub const MODEL_REVISION: u32 = 15;
 
 fn is_default_smoothing(s: &SmoothingSettings) -> bool {
     *s == SmoothingSettings::default()
@@ -492,49 +495,55 @@ impl Scenario {
         // full form should still see them.
         let sweep = &self.sweep;
         let defaults = SweepSpec::default();
-        let mut numerics = String::new();
-        for (key, value, default) in [
-            (
+        // (key, the value as TOML, whether it is the default)
+        let f = |key, value: f64, default: f64| (key, format!("{value:?}"), value == default);
+        let b = |key, value: bool, default: bool| (key, value.to_string(), value == default);
+        let numerics: String = [
+            f(
                 "max_update_depth_mm",
                 sweep.max_update_depth_mm,
                 defaults.max_update_depth_mm,
             ),
-            (
+            f(
                 "update_tolerance_mm",
                 sweep.update_tolerance_mm,
                 defaults.update_tolerance_mm,
             ),
-            (
+            f(
                 "reuse_tolerance_mm",
                 sweep.reuse_tolerance_mm,
                 defaults.reuse_tolerance_mm,
             ),
-            (
+            f(
                 "continued_sample_m",
                 sweep.continued_sample_m,
                 defaults.continued_sample_m,
             ),
-            (
+            f(
                 "continued_lead_in_m",
                 sweep.continued_lead_in_m,
                 defaults.continued_lead_in_m,
             ),
-            (
+            f(
                 "continued_lead_in_time_step_s",
                 sweep.continued_lead_in_time_step_s,
                 defaults.continued_lead_in_time_step_s,
             ),
-        ] {
-            if value == default {
-                numerics.push_str(&format!("{key} = {value:?}\n"));
-            }
-        }
-        if sweep.early_stop_at_mean_rate == defaults.early_stop_at_mean_rate {
-            numerics.push_str(&format!(
-                "early_stop_at_mean_rate = {}\n",
-                sweep.early_stop_at_mean_rate
-            ));
-        }
+            b(
+                "early_stop_at_mean_rate",
+                sweep.early_stop_at_mean_rate,
+                defaults.early_stop_at_mean_rate,
+            ),
+            b(
+                "mirror_reversed_runs",
+                sweep.mirror_reversed_runs,
+                defaults.mirror_reversed_runs,
+            ),
+        ]
+        .into_iter()
+        .filter(|(_, _, at_default)| *at_default)
+        .map(|(key, value, _)| format!("{key} = {value}\n"))
+        .collect();
         if let Some(at) = text.find("[sweep]\n") {
             text.insert_str(at + "[sweep]\n".len(), &numerics);
         }

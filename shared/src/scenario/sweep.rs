@@ -81,6 +81,13 @@ pub struct SweepSpec {
     /// every update samples that fixed distance.
     #[serde(default = "default_true", skip_serializing_if = "is_true")]
     pub early_stop_at_mean_rate: bool,
+    /// The reversed vehicle's loads on a kind are the forward run's on the kind of the
+    /// other hand, wheelsets end for end, while the profiles are fore-aft symmetric and
+    /// the step runs each kind as far in either direction as its mirror image in the
+    /// other (default true, see `MileageSettings::mirror_reversed_runs`: half the
+    /// section runs of a line; false: both directions run, the naive loop).
+    #[serde(default = "default_true", skip_serializing_if = "is_true")]
+    pub mirror_reversed_runs: bool,
     /// Distance each load update of a section kind samples, m, continuing the kind's
     /// previous run on the next piece of its track (default 12.5 m, see
     /// `WearModelSettings::continued_sample_m`); 0: every update runs afresh from the
@@ -209,6 +216,7 @@ impl Default for SweepSpec {
             update_tolerance_mm: 0.0,
             reuse_tolerance_mm: default_reuse_tolerance_mm(),
             early_stop_at_mean_rate: true,
+            mirror_reversed_runs: true,
             continued_sample_m: default_continued_sample_m(),
             continued_lead_in_m: default_continued_lead_in_m(),
             continued_lead_in_time_step_s: default_continued_lead_in_time_step_s(),

@@ -792,6 +792,26 @@ fn the_early_stop_against_the_mean_rate_can_be_switched_off_and_is_the_default()
 }
 
 #[test]
+fn mirrored_reversed_runs_can_be_switched_off_and_are_the_default() {
+    let line = "# mirror_reversed_runs = false ";
+    let off = edited_scenario(line, "mirror_reversed_runs = false ");
+    let study = crate::mileage::study::Study::from_scenario(&off).unwrap();
+    assert!(!study.mileage.mirror_reversed_runs);
+    assert_ne!(
+        off.hash_hex().unwrap(),
+        Scenario::paper().hash_hex().unwrap()
+    );
+    assert!(crate::mileage::MileageSettings::default().mirror_reversed_runs);
+    let paper = crate::mileage::study::Study::from_scenario(&Scenario::paper()).unwrap();
+    assert!(paper.mileage.mirror_reversed_runs);
+    assert_default_is_implied(line, "mirror_reversed_runs", "true");
+    let own = off.to_full_toml_string().unwrap();
+    assert_eq!(own.matches("mirror_reversed_runs").count(), 1, "{own}");
+    let e = error_of(&edited(line, "mirror_reversed_runs = \"no\" "));
+    assert_names(&e, &["mirror_reversed_runs"]);
+}
+
+#[test]
 fn the_continued_sample_is_read_its_default_implied_and_a_negative_one_rejected() {
     let line = "# continued_sample_m = 0.0 ";
     let paper = Scenario::paper();

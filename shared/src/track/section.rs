@@ -97,6 +97,17 @@ impl SectionKind {
     pub fn speed_kmh(&self) -> f64 {
         f64::from_bits(self.speed_kmh_bits)
     }
+    /// The same kind of track seen from the other direction of travel: a curve's hand
+    /// flips, straight track stays (its kind has one hand).
+    pub fn reversed(&self) -> Self {
+        match self.radius_m_bits {
+            None => *self,
+            Some(_) => Self {
+                direction: self.direction.reversed(),
+                ..*self
+            },
+        }
+    }
     /// A section of this kind with the given length.
     pub fn section(&self, length_m: f64) -> Section {
         Section {

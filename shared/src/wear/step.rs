@@ -93,6 +93,8 @@ pub enum StepError {
         got_wheels: usize,
         got_elements: usize,
     },
+    #[error("a vehicle of {0} wheels has no wheelsets to take end for end")]
+    OddWheels(usize),
     #[error("section length must be finite and ≥ 0, got {0} m")]
     BadLength(f64),
     #[error("wheel {wheel}: radius at element {element} is {radius_mm} mm (must be > 0)")]
@@ -174,6 +176,58 @@ impl StepWear {
         Ok(())
     }
 
+    /// Adds `length_m` metres of loads with the vehicle's wheelsets taken end for end:
+    /// wheel v receives what `loads` give the wheel on the same side of wheelset
+    /// n − 1 − w (a reversed run taken as the mirror image of a forward one).
+    pub fn add_end_for_end(
+        &mut self,
+        loads: &WheelWearLoads,
+        length_m: f64,
+    ) -> Result<(), StepError> {
+        let n = loads.wear_mg_per_m.len();
+        if !n.is_multiple_of(2) {
+            return Err(StepError::OddWheels(n));
+        }
+        let pick = |rows: &[Vec<f64>]| -> Vec<Vec<f64>> {
+            (0..n).map(|v| rows[fore_aft(v, n)].clone()).collect()
+        };
+        let swapped = WheelWearLoads {
+            y0_mm: loads.y0_mm,
+            dy_mm: loads.dy_mm,
+            wear_mg_per_m: pick(&loads.wear_mg_per_m),
+            max_rail_curvature_per_mm: pick(&loads.max_rail_curvature_per_mm),
+        };
+        self.add(&swapped, length_m)
+    }
+
+    /// Gives wheelsets w and n − 1 − w the mean of their masses (and the larger of
+    /// their contacted curvatures) on each side: for sums of the same terms in another
+    /// order, which differ by rounding only.
+    pub fn make_fore_aft_symmetric(&mut self) {
+        let n = self.mass_mg.len();
+        if !n.is_multiple_of(2) {
+            return;
+        }
+        for v in 0..n {
+            let u = fore_aft(v, n);
+            if u <= v {
+                continue;
+            }
+            let (a, b) = self.mass_mg.split_at_mut(u);
+            for (x, y) in a[v].iter_mut().zip(b[0].iter_mut()) {
+                let m = 0.5 * (*x + *y);
+                *x = m;
+                *y = m;
+            }
+            let (a, b) = self.max_rail_curvature_per_mm.split_at_mut(u);
+            for (x, y) in a[v].iter_mut().zip(b[0].iter_mut()) {
+                let m = x.max(*y);
+                *x = m;
+                *y = m;
+            }
+        }
+    }
+
     /// Scales the wear mass by `factor` (a share of the step's distance at the same
     /// loads); the contacted rail curvatures stay.
     pub fn scale(&mut self, factor: f64) {
@@ -186,6 +240,12 @@ impl StepWear {
     pub fn wheel_total_mg(&self, wheel: usize) -> f64 {
         self.mass_mg[wheel].iter().sum()
     }
+}
+
+/// The vehicle wheel on the same side of the wheelset at the other end of a vehicle
+/// of `n_wheels` wheels: wheelset w ↔ n/2 − 1 − w.
+pub fn fore_aft(v: usize, n_wheels: usize) -> usize {
+    n_wheels - 2 - 2 * (v / 2) + v % 2
 }
 
 /// Radius decrements of one wheel (eq 9), mm: Δr_i = W_i / (ρ·2π·r_i·Δy).
@@ -243,6 +303,50 @@ mod tests {
                 .map(|w| (0..elements).map(|i| f(w, i) / 300.0).collect())
                 .collect(),
         }
+    }
+
+    #[test]
+    fn loads_taken_end_for_end_give_each_wheel_the_other_end_s_wheel_on_its_side() {
+        // Wheels 2w + side; wheelset w ↔ 3 − w on an eight-wheel vehicle.
+        assert_eq!(
+            (0..8).map(|v| fore_aft(v, 8)).collect::<Vec<_>>(),
+            [6, 7, 4, 5, 2, 3, 0, 1]
+        );
+        assert_eq!(
+            (0..4).map(|v| fore_aft(v, 4)).collect::<Vec<_>>(),
+            [2, 3, 0, 1]
+        );
+        let l = loads(8, 3, |w, i| (10 * w + i) as f64);
+        let mut plain = StepWear::new(-70.0, 1.0, 8, 3);
+        plain.add(&l, 2.0).unwrap();
+        let mut swapped = StepWear::new(-70.0, 1.0, 8, 3);
+        swapped.add_end_for_end(&l, 2.0).unwrap();
+        for v in 0..8 {
+            assert_eq!(
+                swapped.mass_mg[v],
+                plain.mass_mg[fore_aft(v, 8)],
+                "wheel {v}"
+            );
+            assert_eq!(
+                swapped.max_rail_curvature_per_mm[v],
+                plain.max_rail_curvature_per_mm[fore_aft(v, 8)]
+            );
+        }
+        // A forward load and its end-for-end twin sum to the same on both ends (but for
+        // rounding, which the symmetrisation takes out bit for bit).
+        let one = loads(8, 3, |v, i| 0.1 * (v + 1) as f64 + 0.3 * i as f64);
+        let mut both = StepWear::new(-70.0, 1.0, 8, 3);
+        both.add(&one, 0.7).unwrap();
+        both.add_end_for_end(&one, 0.7).unwrap();
+        both.make_fore_aft_symmetric();
+        for v in 0..8 {
+            assert_eq!(both.mass_mg[v], both.mass_mg[fore_aft(v, 8)]);
+            let expect = 0.7 * 0.1 * (v + 1 + fore_aft(v, 8) + 1) as f64;
+            assert!((both.mass_mg[v][0] - expect).abs() < 1e-12, "{v}");
+        }
+        let odd = loads(3, 3, |_, _| 1.0);
+        let mut s3 = StepWear::new(-70.0, 1.0, 3, 3);
+        assert_eq!(s3.add_end_for_end(&odd, 1.0), Err(StepError::OddWheels(3)));
     }
 
     #[test]
