@@ -5,7 +5,8 @@
 //! minutes, so criterion times the first two wear steps of the line (the steps where
 //! every load is computed). The realization is also run on every core (`threads`), for
 //! its wall time. `WHEELWEAR_BENCH_NAIVE=1` also runs the line with the naive
-//! loop (every load recomputed every step) for the μ and cost comparison.
+//! loop (every kind in both directions afresh every step, no load reused or mirrored)
+//! for the μ and cost comparison.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
@@ -18,9 +19,11 @@ use wheelwear::scenario::Scenario;
 fn print(label: &str, r: &MileageResult, cost: &RunCost, wall_s: f64) {
     let computed: usize = r.steps.iter().map(|s| s.loads_computed).sum();
     let reused: usize = r.steps.iter().map(|s| s.loads_reused).sum();
+    let mirrored: usize = r.steps.iter().map(|s| s.loads_mirrored).sum();
     let bound: usize = r.steps.iter().filter(|s| s.smoothing_bound_hit).count();
     println!(
-        "{label}: M = {:?} km ({:?}), {} steps, loads computed {computed} / reused {reused}, \
+        "{label}: M = {:?} km ({:?}), {} steps, loads computed {computed} / reused {reused} / \
+         mirrored {mirrored}, \
          {} section runs ({:.1} km simulated), {} contact tables, smoothing bound hit in {bound} \
          steps; {:.2} s per run, {:.3} s per step",
         r.mileage_km.map(|m| m.round()),
@@ -48,7 +51,9 @@ fn bench(c: &mut Criterion) {
     );
     if std::env::var_os("WHEELWEAR_BENCH_NAIVE").is_some() {
         let mut naive = study.clone();
+        naive.model.continued_sample_m = 0.0;
         naive.mileage.reuse_tolerance_mm = 0.0;
+        naive.mileage.mirror_reversed_runs = false;
         let t = Instant::now();
         let (rn, cn) = naive.run_line(&line, s, 0).expect("the naive loop runs");
         print(
@@ -58,7 +63,7 @@ fn bench(c: &mut Criterion) {
             t.elapsed().as_secs_f64(),
         );
         if let (Some(a), Some(b)) = (r.mileage_km, rn.mileage_km) {
-            println!("reuse vs naive: μ moves {:+.2} %", 100.0 * (a / b - 1.0));
+            println!("defaults vs naive: μ moves {:+.2} %", 100.0 * (a / b - 1.0));
         }
     }
     let sc = Scenario::paper();
