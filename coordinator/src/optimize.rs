@@ -1,8 +1,8 @@
 //! `wheelwear optimize`: the gradient method of eq 11 over the stiffness domain E.
 //! Without `--line`, M(s) = Eμ(s) of the scenario's stochastic operation (eq 22), every
 //! evaluation point a set of jobs of the sweep runner in DIR (see
-//! `wheelwear::sweep::optimize`); with `--line`, each evaluation one wear-to-exhaustion
-//! run on the line.
+//! `wheelwear::sweep::optimize`); with `--line`, each evaluation the mean of
+//! wear-to-exhaustion runs on the line over `--seeds` irregularity seeds (default one).
 
 use std::path::PathBuf;
 
@@ -34,7 +34,9 @@ pub struct OptimizeArgs {
     pub out: Option<PathBuf>,
     #[command(flatten)]
     pub run: RunArgs,
-    /// Common seeds per evaluation point (overrides the scenario).
+    /// Common seeds per evaluation point (overrides the scenario); with --line, the
+    /// irregularity seeds `--seed` .. `--seed` + K − 1 whose runs' mean mileage is M
+    /// (default 1: one run per point).
     #[arg(long)]
     pub seeds: Option<u64>,
     /// Start point s_x,s_y in MN/m (default: the reference stiffness, or the best grid
@@ -48,7 +50,7 @@ pub struct OptimizeArgs {
     /// ε of the eq 23 region M ≥ (1 − ε)·max M.
     #[arg(long, default_value_t = StochasticSettings::default().epsilon)]
     pub epsilon: f64,
-    /// Optimise on a specified line (deterministic, one run per evaluation).
+    /// Optimise on a specified line (deterministic, one run per evaluation and seed).
     #[arg(long)]
     pub line: bool,
     #[command(flatten)]
@@ -66,11 +68,12 @@ pub struct OptimizeArgs {
     /// Stop once Δs is halved below this, MN/m (default 0.5 with --line, else Δs/10).
     #[arg(long)]
     pub tolerance_mn_per_m: Option<f64>,
-    /// Most evaluations: wear-to-exhaustion runs with --line (default 60), else
-    /// distinct evaluation points (default 60).
+    /// Most evaluations: evaluation points with --line (each `--seeds` runs, default
+    /// 60), else distinct evaluation points (default 60).
     #[arg(long)]
     pub max_evaluations: Option<usize>,
-    /// Seed of the track irregularity (common to every evaluation).
+    /// Seed of the track irregularity (common to every evaluation; with `--seeds K` the
+    /// first of K).
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
     #[arg(long)]
@@ -96,6 +99,10 @@ pub fn run(args: OptimizeArgs) -> Result<()> {
         return run_stochastic(args);
     }
     let (study, scenario, sections) = load(&args.source, true)?;
+    let seeds = args.seeds.unwrap_or(1);
+    if seeds == 0 {
+        bail!("--seeds 0: at least one irregularity seed is needed");
+    }
     let domain = match &scenario {
         Some(s) => Rectangle {
             sx_min_mn_per_m: s.sweep.sx_mn_per_m.min,
@@ -120,17 +127,15 @@ pub fn run(args: OptimizeArgs) -> Result<()> {
     // The first evaluation whose updates were too coarse to trust its mileage.
     let mut coarse: Option<(String, [f64; 2])> = None;
     let r = maximize(&domain, start, &settings, |s| {
-        let (res, _) = study.run_line(&sections, s, args.seed)?;
+        let (mean, runs) = study.line_mileage_over_seeds(&sections, s, args.seed, seeds)?;
         if coarse.is_none() {
-            coarse = res.coarse_update_warning(&study.mileage).map(|w| (w, s));
+            coarse = runs
+                .iter()
+                .find_map(|r| r.coarse_update_warning(&study.mileage))
+                .map(|w| (w, s));
         }
-        tracing::info!(
-            sx = s[0],
-            sy = s[1],
-            mileage_km = res.mileage_or_cap_km(),
-            "evaluated"
-        );
-        Ok::<f64, wheelwear::mileage::MileageError>(res.mileage_or_cap_km())
+        tracing::info!(sx = s[0], sy = s[1], mileage_km = mean, seeds, "evaluated");
+        Ok::<f64, wheelwear::mileage::MileageError>(mean)
     })?;
     if let Some((w, s)) = coarse {
         tracing::warn!(
@@ -149,6 +154,7 @@ pub fn run(args: OptimizeArgs) -> Result<()> {
                 "optimum_mn_per_m": r.best_mn_per_m,
                 "mileage_km": r.best_mileage_km,
                 "evaluations": r.evaluations,
+                "seeds": (args.seed..args.seed + seeds).collect::<Vec<_>>(),
                 "stop": r.stop,
             }))?
         );
@@ -164,8 +170,14 @@ pub fn run(args: OptimizeArgs) -> Result<()> {
             );
         }
         println!(
-            "optimum s_x = {:.3} MN/m, s_y = {:.3} MN/m: {:.0} km ({} runs, stop: {:?})",
-            r.best_mn_per_m[0], r.best_mn_per_m[1], r.best_mileage_km, r.evaluations, r.stop
+            "optimum s_x = {:.3} MN/m, s_y = {:.3} MN/m: {:.0} km ({} points × {seeds} \
+             seed{}, stop: {:?})",
+            r.best_mn_per_m[0],
+            r.best_mn_per_m[1],
+            r.best_mileage_km,
+            r.evaluations,
+            if seeds == 1 { "" } else { "s" },
+            r.stop
         );
     }
     Ok(())

@@ -232,6 +232,43 @@ fn optimize_line_mode_still_runs_eq11_on_the_line() {
 }
 
 #[test]
+fn optimize_line_over_seeds_evaluates_the_mean_of_the_seeds_runs() {
+    // `--seeds 2`: each point's M is the mean of the line runs on irregularity seeds 3
+    // and 4, the runs `simulate --line --seed 3 / 4` print.
+    let (ok, stdout, stderr) = run_wheelwear(&[
+        "optimize",
+        "--line",
+        "--seed",
+        "3",
+        "--seeds",
+        "2",
+        "--max-evaluations",
+        "1",
+        "--json",
+    ]);
+    assert!(ok, "{stderr}");
+    let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    assert_eq!(v["seeds"], serde_json::json!([3, 4]));
+    assert_eq!(v["evaluations"], 1);
+    let mean = v["mileage_km"].as_f64().unwrap();
+    let single = |seed: &str| {
+        let (ok, stdout, stderr) = run_wheelwear(&["simulate", "--line", "--seed", seed, "--json"]);
+        assert!(ok, "{stderr}");
+        let r: serde_json::Value = serde_json::from_str(stdout.trim()).unwrap();
+        r["mileage_km"].as_f64().unwrap()
+    };
+    let (a, b) = (single("3"), single("4"));
+    assert_ne!(a, b, "two seeds, two draws");
+    assert!(
+        (mean - 0.5 * (a + b)).abs() <= 1e-9 * mean,
+        "{mean} vs {a}, {b}"
+    );
+    let (ok, _, stderr) = run_wheelwear(&["optimize", "--line", "--seeds", "0"]);
+    assert!(!ok);
+    assert!(stderr.contains("--seeds 0"), "{stderr}");
+}
+
+#[test]
 fn optimize_without_out_or_line_says_what_it_needs() {
     let (ok, _, stderr) = run_wheelwear(&["optimize", "trivial"]);
     assert!(!ok);

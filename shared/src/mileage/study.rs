@@ -180,6 +180,37 @@ impl Study {
         let lengths = step_lengths(sections, step_km);
         self.run_with(stiffness_mn_per_m, seeds, seed, |_, _| Ok(lengths.clone()))
     }
+
+    /// The line's mileage (or its cap) averaged over the irregularity seeds
+    /// `first_seed .. first_seed + seeds`, km, with every run's result: a single run
+    /// moves by a few per cent from seed to seed (the built-in line's seeds 0–23 spread
+    /// by 3 %), so an optimisation that compares points on the same seeds (common random
+    /// numbers) sees their difference, not one draw's.
+    pub fn line_mileage_over_seeds(
+        &self,
+        sections: &[Section],
+        stiffness_mn_per_m: [f64; 2],
+        first_seed: u64,
+        seeds: u64,
+    ) -> Result<(f64, Vec<MileageResult>), MileageError> {
+        if seeds == 0 {
+            return Err(MileageError::Input(
+                "at least one irregularity seed is needed".into(),
+            ));
+        }
+        let runs = (first_seed..first_seed + seeds)
+            .map(|seed| {
+                self.run_line(sections, stiffness_mn_per_m, seed)
+                    .map(|r| r.0)
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        let mean = runs
+            .iter()
+            .map(MileageResult::mileage_or_cap_km)
+            .sum::<f64>()
+            / seeds as f64;
+        Ok((mean, runs))
+    }
 }
 
 /// One stochastic wear-to-exhaustion realization (paper section 5).
