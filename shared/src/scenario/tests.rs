@@ -2,6 +2,7 @@
 //! checking that the message names the file, the key and the value.
 
 use super::*;
+use crate::mileage::MileageSettings;
 use crate::network::CycleDistribution;
 use crate::network::semi_markov::Run;
 
@@ -766,49 +767,40 @@ fn assert_default_is_implied(line: &str, key: &str, default: &str) {
     assert!(full.contains(&format!("\n{key} = {default}\n")), "{full}");
 }
 
-#[test]
-fn the_early_stop_against_the_mean_rate_can_be_switched_off_and_is_the_default() {
-    let line = "# early_stop_at_mean_rate = false ";
-    let off = edited_scenario(line, "early_stop_at_mean_rate = false ");
-    let study = crate::mileage::study::Study::from_scenario(&off).unwrap();
-    assert!(!study.mileage.early_stop_at_mean_rate);
+/// A `[sweep]` switch that is on by default: `key = false` in the paper scenario turns
+/// it off (and changes the hash), the library and the paper scenario default to on,
+/// `key = true` is implied, the full form lists it once, and `key = {bad}` is refused
+/// by name.
+fn assert_switch_is_on_by_default(key: &str, bad: &str, on: fn(&MileageSettings) -> bool) {
+    use crate::mileage::study::Study;
+    let line = format!("# {key} = false ");
+    let off = edited_scenario(&line, &format!("{key} = false "));
+    assert!(!on(&Study::from_scenario(&off).unwrap().mileage));
     assert_ne!(
         off.hash_hex().unwrap(),
         Scenario::paper().hash_hex().unwrap()
     );
-    assert!(crate::mileage::MileageSettings::default().early_stop_at_mean_rate);
-    let paper = Scenario::paper();
-    assert!(
-        crate::mileage::study::Study::from_scenario(&paper)
-            .unwrap()
-            .mileage
-            .early_stop_at_mean_rate
-    );
-    assert_default_is_implied(line, "early_stop_at_mean_rate", "true");
+    assert!(on(&MileageSettings::default()));
+    assert!(on(&Study::from_scenario(&Scenario::paper())
+        .unwrap()
+        .mileage));
+    assert_default_is_implied(&line, key, "true");
     let own = off.to_full_toml_string().unwrap();
-    assert_eq!(own.matches("early_stop_at_mean_rate").count(), 1, "{own}");
-    let e = error_of(&edited(line, "early_stop_at_mean_rate = 1 "));
-    assert_names(&e, &["early_stop_at_mean_rate"]);
+    assert_eq!(own.matches(key).count(), 1, "{own}");
+    let e = error_of(&edited(&line, &format!("{key} = {bad} ")));
+    assert_names(&e, &[key]);
+}
+
+#[test]
+fn the_early_stop_against_the_mean_rate_can_be_switched_off_and_is_the_default() {
+    assert_switch_is_on_by_default("early_stop_at_mean_rate", "1", |m| {
+        m.early_stop_at_mean_rate
+    });
 }
 
 #[test]
 fn mirrored_reversed_runs_can_be_switched_off_and_are_the_default() {
-    let line = "# mirror_reversed_runs = false ";
-    let off = edited_scenario(line, "mirror_reversed_runs = false ");
-    let study = crate::mileage::study::Study::from_scenario(&off).unwrap();
-    assert!(!study.mileage.mirror_reversed_runs);
-    assert_ne!(
-        off.hash_hex().unwrap(),
-        Scenario::paper().hash_hex().unwrap()
-    );
-    assert!(crate::mileage::MileageSettings::default().mirror_reversed_runs);
-    let paper = crate::mileage::study::Study::from_scenario(&Scenario::paper()).unwrap();
-    assert!(paper.mileage.mirror_reversed_runs);
-    assert_default_is_implied(line, "mirror_reversed_runs", "true");
-    let own = off.to_full_toml_string().unwrap();
-    assert_eq!(own.matches("mirror_reversed_runs").count(), 1, "{own}");
-    let e = error_of(&edited(line, "mirror_reversed_runs = \"no\" "));
-    assert_names(&e, &["mirror_reversed_runs"]);
+    assert_switch_is_on_by_default("mirror_reversed_runs", "\"no\"", |m| m.mirror_reversed_runs);
 }
 
 #[test]
