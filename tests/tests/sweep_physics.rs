@@ -3,16 +3,18 @@
 //! worker processes over iceoryx2, each running full wear-to-exhaustion realizations.
 //! Its fields must equal the same jobs run in-process, bit for bit.
 
+use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
+use std::sync::mpsc::channel;
 use std::time::{Duration, Instant};
 
 use wheelwear::scenario::Scenario;
 use wheelwear::sweep::physics::PhysicsRealizer;
 use wheelwear::sweep::{files, plan_from_scenario, run_in_process};
 use wheelwear_e2e::{
-    assert_outputs_equal_in_process, bin_path, children_of, journal_records, multiplicity, read,
-    run_wheelwear, scratch_dir, sigkill,
+    assert_outputs_equal_in_process, bin_path, journal_records, multiplicity, read, run_wheelwear,
+    scratch_dir, sigkill,
 };
 
 fn tiny_physics() -> PathBuf {
@@ -93,41 +95,81 @@ fn physics_sweep_over_worker_processes_equals_in_process_realizations() {
     }
 }
 
+/// The tiny scenario made slow enough that a job outlives the test's reaction to its
+/// dispatch by a wide margin on a loaded machine: every load update afresh and both
+/// travel directions run (≈ 0.5 s a realization here, against ≈ 0.06 s for the tiny
+/// scenario itself, whose realizations a fixed wait could no longer catch).
+fn slow_tiny_physics(dir: &Path) -> PathBuf {
+    let text = std::fs::read_to_string(tiny_physics()).unwrap();
+    let marker = "[sweep]\n";
+    assert!(
+        text.contains(marker),
+        "the tiny scenario has a [sweep] table"
+    );
+    let slow = text.replace(
+        marker,
+        "[sweep]\ncontinued_sample_m = 0.0\nmirror_reversed_runs = false\n",
+    );
+    let path = dir.join("slow_tiny_physics.toml");
+    std::fs::write(&path, slow).unwrap();
+    path
+}
+
+/// The pid of the worker that a coordinator's `job dispatched` line (logged at debug
+/// level) names; worker tags are `<pid>-<nonce>`.
+fn dispatched_to(line: &str) -> Option<u32> {
+    if !line.contains("job dispatched") {
+        return None;
+    }
+    let tag = line.split("tag=").nth(1)?.trim_start_matches('"');
+    tag.split('-').next()?.parse().ok()
+}
+
 /// A worker killed while it runs a real wear-to-exhaustion realization loses only that
 /// job: the coordinator re-issues it to the replacement worker it spawns, and the fields
-/// come out exactly as those of an undisturbed sweep (the same scenario run in-process
-/// by the test above; here compared with a second, undisturbed sweep directory).
+/// come out exactly as those of an undisturbed sweep of the same scenario.
 #[test]
 fn worker_sigkilled_mid_realization_loses_only_its_job() {
     let dir = scratch_dir("sweep-physics-kill-worker");
-    let path = tiny_physics();
+    let path = slow_tiny_physics(&dir);
     let p = path.to_str().unwrap();
     let out = dir.join("killed");
-    let child = Command::new(bin_path("wheelwear"))
+    let mut child = Command::new(bin_path("wheelwear"))
         .args(["sweep", p, "--out", out.to_str().unwrap(), "--workers", "2"])
         .arg("--quiet")
-        .stdout(Stdio::piped())
+        .env("RUST_LOG", "wheelwear::sweep::ipc=debug")
+        .stdout(Stdio::null())
         .stderr(Stdio::piped())
         .spawn()
         .expect("spawn wheelwear sweep");
-    // Both workers exist once the coordinator has spawned them; a realization of the
-    // tiny scenario runs for about a second, so 300 ms after both appear each is inside
-    // its first job and no sample is journaled yet.
-    let deadline = Instant::now() + Duration::from_secs(60);
-    let workers = loop {
-        let w = children_of(child.id());
-        if w.len() >= 2 {
-            break w;
+    // Killed the moment its first job is sent, the worker holds that job (and the one
+    // prefetched behind it) for a realization's time, ≈ 0.5 s, before any sample of it
+    // can be journaled.
+    let stderr = BufReader::new(child.stderr.take().unwrap());
+    let (tx, rx) = channel();
+    // Drained to the end so that the coordinator never blocks on a full pipe.
+    std::thread::spawn(move || {
+        for line in stderr.lines().map_while(Result::ok) {
+            let _ = tx.send(line);
         }
-        assert!(Instant::now() < deadline, "the sweep spawned no workers");
-        std::thread::sleep(Duration::from_millis(10));
+    });
+    let deadline = Instant::now() + Duration::from_secs(60);
+    let mut seen = Vec::new();
+    let victim = loop {
+        let left = deadline.saturating_duration_since(Instant::now());
+        let line = rx
+            .recv_timeout(left)
+            .unwrap_or_else(|e| panic!("no job dispatched ({e}): {}", seen.join("\n")));
+        if let Some(pid) = dispatched_to(&line) {
+            break pid;
+        }
+        seen.push(line);
     };
-    std::thread::sleep(Duration::from_millis(300));
     let journaled_before_kill = journal_records(&out).len();
-    sigkill(workers[0]);
-    let done = child.wait_with_output().unwrap();
-    let stderr = String::from_utf8_lossy(&done.stderr);
-    assert!(done.status.success(), "{stderr}");
+    sigkill(victim);
+    let status = child.wait().unwrap();
+    seen.extend(rx.try_iter());
+    assert!(status.success(), "{}", seen.join("\n"));
 
     let records = journal_records(&out);
     let m = multiplicity(&records);

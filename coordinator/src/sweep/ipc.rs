@@ -302,6 +302,7 @@ impl State {
                 let ticket = job.ticket;
                 match send(&w.client, &Request::Job(job)) {
                     Ok(p) => {
+                        tracing::debug!(ticket, tag = w.tag, "job dispatched");
                         w.pending.push((ticket, Instant::now(), p));
                         sent = true;
                     }
