@@ -60,7 +60,7 @@ enum Command {
     Simulate(simulate::SimulateArgs),
     /// Maximise the expected mileage over the axle-box stiffnesses (eq 11, 22, 23) with
     /// the sweep runner, or the mileage on a line (`--line`).
-    Optimize(optimize::OptimizeArgs),
+    Optimize(Box<optimize::OptimizeArgs>),
 }
 
 fn main() -> ExitCode {
@@ -84,7 +84,7 @@ fn main() -> ExitCode {
         Command::Operation(args) => operation::run(args),
         Command::Scenario { what } => scenario_cmd::run(what),
         Command::Simulate(args) => simulate::run(args),
-        Command::Optimize(args) => optimize::run(args),
+        Command::Optimize(args) => optimize::run(*args),
         Command::Merge(args) => merge::run(args),
     };
     match result {

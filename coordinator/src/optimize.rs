@@ -8,7 +8,7 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
-use wheelwear::mileage::optimize::{OptimizeSettings, Rectangle, maximize};
+use wheelwear::mileage::optimize::{OptimizeSettings, Rectangle, coarse_grid, maximize};
 use wheelwear::protocol::{SampleRecord, Stiffness};
 use wheelwear::scenario::Scenario;
 use wheelwear::sweep::lock::LockFile;
@@ -40,7 +40,7 @@ pub struct OptimizeArgs {
     #[arg(long)]
     pub seeds: Option<u64>,
     /// Start point s_x,s_y in MN/m (default: the reference stiffness, or the best grid
-    /// point of `--from-sweep`).
+    /// point of `--from-sweep`; with --line the best point of `--grid`).
     #[arg(long, value_parser = parse_pair)]
     pub start: Option<[f64; 2]>,
     /// Start from the best grid point of this finished sweep of the same scenario and
@@ -55,10 +55,10 @@ pub struct OptimizeArgs {
     pub line: bool,
     #[command(flatten)]
     pub source: LineArgs,
-    /// Start s_x, MN/m (default: the vehicle's).
+    /// Start s_x, MN/m (with --line; the other one then the vehicle's, and no grid).
     #[arg(long)]
     pub sx_mn_per_m: Option<f64>,
-    /// Start s_y, MN/m (default: the vehicle's).
+    /// Start s_y, MN/m (with --line; the other one then the vehicle's, and no grid).
     #[arg(long)]
     pub sy_mn_per_m: Option<f64>,
     /// Initial step Δs, MN/m (default 5 with --line; else a tenth of E's longer side,
@@ -72,6 +72,11 @@ pub struct OptimizeArgs {
     /// 60), else distinct evaluation points (default 60).
     #[arg(long)]
     pub max_evaluations: Option<usize>,
+    /// With --line: a coarse grid NX,NY over E (edges included, the same seeds) whose
+    /// best point starts eq 11 (default 3,3 when no start is given; 0: none, start at
+    /// the vehicle's stiffness). Eq 11 alone stalls where M is flat within its noise.
+    #[arg(long, value_parser = parse_grid)]
+    pub grid: Option<[usize; 2]>,
     /// Seed of the track irregularity (common to every evaluation; with `--seeds K` the
     /// first of K).
     #[arg(long, default_value_t = 0)]
@@ -94,6 +99,24 @@ fn parse_pair(s: &str) -> Result<[f64; 2], String> {
     Ok([p(a)?, p(b)?])
 }
 
+/// `NX,NY` (each ≥ 1) or `0` (no grid).
+fn parse_grid(s: &str) -> Result<[usize; 2], String> {
+    if s.trim() == "0" {
+        return Ok([0, 0]);
+    }
+    let (a, b) = s
+        .split_once(',')
+        .ok_or_else(|| format!("`{s}`: expected NX,NY (points along s_x and s_y) or 0"))?;
+    let n = |v: &str| {
+        v.trim()
+            .parse::<usize>()
+            .ok()
+            .filter(|&n| (1..=50).contains(&n))
+            .ok_or_else(|| format!("`{s}`: `{v}` is not a point count from 1 to 50"))
+    };
+    Ok([n(a)?, n(b)?])
+}
+
 pub fn run(args: OptimizeArgs) -> Result<()> {
     if !args.line {
         return run_stochastic(args);
@@ -113,10 +136,15 @@ pub fn run(args: OptimizeArgs) -> Result<()> {
         None => Rectangle::default(),
     };
     let own = study.vehicle_stiffness_mn_per_m();
-    let start = [
-        args.sx_mn_per_m.unwrap_or(own[0]),
-        args.sy_mn_per_m.unwrap_or(own[1]),
-    ];
+    let given = match (args.start, args.sx_mn_per_m, args.sy_mn_per_m) {
+        (Some(p), None, None) => Some(p),
+        (Some(_), _, _) => bail!("--start and --sx-mn-per-m/--sy-mn-per-m both give the start"),
+        (None, None, None) => None,
+        (None, x, y) => Some([x.unwrap_or(own[0]), y.unwrap_or(own[1])]),
+    };
+    let grid = args
+        .grid
+        .unwrap_or(if given.is_some() { [0, 0] } else { [3, 3] });
     let d = OptimizeSettings::default();
     let settings = OptimizeSettings {
         step_mn_per_m: args.step_mn_per_m.unwrap_or(d.step_mn_per_m),
@@ -126,7 +154,12 @@ pub fn run(args: OptimizeArgs) -> Result<()> {
     };
     // The first evaluation whose updates were too coarse to trust its mileage.
     let mut coarse: Option<(String, [f64; 2])> = None;
-    let r = maximize(&domain, start, &settings, |s| {
+    // A point the grid evaluated is not run again when eq 11 starts from it.
+    let mut known: Vec<([f64; 2], f64)> = Vec::new();
+    let mut evaluate = |s: [f64; 2]| {
+        if let Some(&(_, m)) = known.iter().find(|(p, _)| *p == s) {
+            return Ok(m);
+        }
         let (mean, runs) = study.line_mileage_over_seeds(&sections, s, args.seed, seeds)?;
         if coarse.is_none() {
             coarse = runs
@@ -135,8 +168,27 @@ pub fn run(args: OptimizeArgs) -> Result<()> {
                 .map(|w| (w, s));
         }
         tracing::info!(sx = s[0], sy = s[1], mileage_km = mean, seeds, "evaluated");
+        known.push((s, mean));
         Ok::<f64, wheelwear::mileage::MileageError>(mean)
-    })?;
+    };
+    let mut grid_points = Vec::new();
+    for p in coarse_grid(&domain, grid) {
+        grid_points.push(GridPoint {
+            stiffness_mn_per_m: p,
+            mileage_km: evaluate(p)?,
+        });
+    }
+    // The first best grid point (M ties are kept in grid order).
+    let start = grid_points
+        .iter()
+        .fold(None::<&GridPoint>, |best, p| match best {
+            Some(b) if b.mileage_km >= p.mileage_km => Some(b),
+            _ => Some(p),
+        })
+        .map(|b| b.stiffness_mn_per_m)
+        .or(given)
+        .unwrap_or(own);
+    let r = maximize(&domain, start, &settings, &mut evaluate)?;
     if let Some((w, s)) = coarse {
         tracing::warn!(
             "at s = ({:.3}, {:.3}) MN/m (the first evaluation that did): {w}",
@@ -149,6 +201,7 @@ pub fn run(args: OptimizeArgs) -> Result<()> {
             "{}",
             serde_json::to_string_pretty(&serde_json::json!({
                 "domain": domain,
+                "grid": grid_points,
                 "start_mn_per_m": start,
                 "path": r.path,
                 "optimum_mn_per_m": r.best_mn_per_m,
@@ -159,6 +212,19 @@ pub fn run(args: OptimizeArgs) -> Result<()> {
             }))?
         );
     } else {
+        if !grid_points.is_empty() {
+            println!(
+                "coarse grid {}×{} over E (eq 11 starts at its best point):",
+                grid[0], grid[1]
+            );
+            println!("{:>9} {:>9} {:>12}", "sx_MN/m", "sy_MN/m", "mileage_km");
+            for p in &grid_points {
+                println!(
+                    "{:>9.3} {:>9.3} {:>12.0}",
+                    p.stiffness_mn_per_m[0], p.stiffness_mn_per_m[1], p.mileage_km
+                );
+            }
+        }
         println!(
             "{:>4} {:>9} {:>9} {:>12} {:>9}",
             "it", "sx_MN/m", "sy_MN/m", "mileage_km", "step"
@@ -170,17 +236,29 @@ pub fn run(args: OptimizeArgs) -> Result<()> {
             );
         }
         println!(
-            "optimum s_x = {:.3} MN/m, s_y = {:.3} MN/m: {:.0} km ({} points × {seeds} \
-             seed{}, stop: {:?})",
+            "optimum s_x = {:.3} MN/m, s_y = {:.3} MN/m: {:.0} km ({}{} search points × \
+             {seeds} seed{}, stop: {:?})",
             r.best_mn_per_m[0],
             r.best_mn_per_m[1],
             r.best_mileage_km,
+            if grid_points.is_empty() {
+                String::new()
+            } else {
+                format!("{} grid + ", grid_points.len())
+            },
             r.evaluations,
             if seeds == 1 { "" } else { "s" },
             r.stop
         );
     }
     Ok(())
+}
+
+/// One point of `--grid`, as `--json` lists it.
+#[derive(serde::Serialize)]
+struct GridPoint {
+    stiffness_mn_per_m: [f64; 2],
+    mileage_km: f64,
 }
 
 /// What a SCENARIO argument gives the search: the plan (its grid, seeds, realizer,
@@ -316,6 +394,11 @@ fn run_stochastic(args: OptimizeArgs) -> Result<()> {
     let Some(dir) = args.out.clone() else {
         bail!("optimize needs --out DIR (or --line for a deterministic line)");
     };
+    if args.grid.is_some() {
+        bail!(
+            "--grid is for --line; the stochastic search starts from a sweep's grid with --from-sweep DIR"
+        );
+    }
     let p = problem(&args.target, args.seeds)?;
     std::fs::create_dir_all(&dir).with_context(|| format!("create {}", dir.display()))?;
     let _lock = LockFile::acquire(&dir.join(files::LOCK))?;

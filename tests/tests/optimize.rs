@@ -197,12 +197,22 @@ fn optimize_from_a_sweep_starts_at_its_best_point_and_reuses_its_samples() {
 fn optimize_line_mode_still_runs_eq11_on_the_line() {
     // One wear-to-exhaustion run on the built-in regional line, then the evaluation
     // budget ends the deterministic search: the CLI of `optimize --line` is unchanged.
-    let (ok, stdout, stderr) =
-        run_wheelwear(&["optimize", "--line", "--max-evaluations", "1", "--json"]);
+    // `--grid 0`: no coarse grid first, eq 11 starts at the vehicle's stiffness.
+    let (ok, stdout, stderr) = run_wheelwear(&[
+        "optimize",
+        "--line",
+        "--grid",
+        "0",
+        "--max-evaluations",
+        "1",
+        "--json",
+    ]);
     assert!(ok, "{stderr}");
     let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
     assert_eq!(v["stop"], "evaluation_budget");
     assert_eq!(v["evaluations"], 1);
+    assert_eq!(v["grid"], serde_json::json!([]));
+    assert_eq!(v["path"][0]["stiffness_mn_per_m"], v["start_mn_per_m"]);
     let m = v["mileage_km"].as_f64().unwrap();
     assert!(m > 0.0 && m.is_finite(), "{m}");
     // The plain 1500 km loop wears up to ≈ 0.18 mm per update on this line, within the
@@ -218,6 +228,8 @@ fn optimize_line_mode_still_runs_eq11_on_the_line() {
         "--line",
         "--scenario",
         "paper",
+        "--grid",
+        "0",
         "--max-evaluations",
         "1",
         "--json",
@@ -242,6 +254,8 @@ fn optimize_line_over_seeds_evaluates_the_mean_of_the_seeds_runs() {
         "3",
         "--seeds",
         "2",
+        "--grid",
+        "0",
         "--max-evaluations",
         "1",
         "--json",
@@ -266,6 +280,74 @@ fn optimize_line_over_seeds_evaluates_the_mean_of_the_seeds_runs() {
     let (ok, _, stderr) = run_wheelwear(&["optimize", "--line", "--seeds", "0"]);
     assert!(!ok);
     assert!(stderr.contains("--seeds 0"), "{stderr}");
+}
+
+#[test]
+fn optimize_line_starts_from_the_best_point_of_a_coarse_grid_and_finds_the_soft_sx_edge() {
+    // By default a 3×3 grid over E (edges included) is run first and eq 11 starts at its
+    // best point. On the built-in line M rises by ≈ 20 % from s_x = 31 to 5 MN/m but by
+    // only ≈ 0.1 % per MN/m near 31, less than the runs' noise, so from the vehicle's
+    // stiffness alone eq 11 stays where it starts (docs/measurements.md); from the
+    // grid it ends on E's soft s_x edge, ≥ 15 % above every grid point with s_x ≥ 32.5.
+    let (ok, stdout, stderr) = run_wheelwear(&["optimize", "--line", "--json"]);
+    assert!(ok, "{stderr}");
+    let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    let grid = v["grid"].as_array().unwrap();
+    let at = |p: &serde_json::Value| {
+        let s = p["stiffness_mn_per_m"].as_array().unwrap();
+        [s[0].as_f64().unwrap(), s[1].as_f64().unwrap()]
+    };
+    let points: Vec<[f64; 2]> = grid.iter().map(at).collect();
+    let mut expected = Vec::new();
+    for sy in [1.0, 10.5, 20.0] {
+        for sx in [5.0, 32.5, 60.0] {
+            expected.push([sx, sy]);
+        }
+    }
+    assert_eq!(points, expected);
+    let m: Vec<f64> = grid
+        .iter()
+        .map(|p| p["mileage_km"].as_f64().unwrap())
+        .collect();
+    let best = (0..m.len()).max_by(|&a, &b| m[a].total_cmp(&m[b])).unwrap();
+    assert_eq!(
+        at(&v["path"][0]),
+        points[best],
+        "eq 11 starts at the grid's best"
+    );
+    assert_eq!(v["path"][0]["mileage_km"].as_f64(), Some(m[best]));
+    let optimum = v["optimum_mn_per_m"].as_array().unwrap();
+    assert_eq!(optimum[0].as_f64(), Some(5.0), "{stdout}");
+    let found = v["mileage_km"].as_f64().unwrap();
+    assert!(
+        m.iter().all(|&g| found >= g),
+        "{found} below a grid point: {m:?}"
+    );
+    let stiff_best = (0..m.len())
+        .filter(|&i| points[i][0] > 30.0)
+        .map(|i| m[i])
+        .fold(0.0, f64::max);
+    assert!(found > 1.15 * stiff_best, "{found} vs {stiff_best}");
+    // A grid point's M is the line run `simulate --line` gives at that stiffness.
+    let (ok, stdout, stderr) = run_wheelwear(&[
+        "simulate",
+        "--line",
+        "--sx-mn-per-m",
+        "60",
+        "--sy-mn-per-m",
+        "20",
+        "--json",
+    ]);
+    assert!(ok, "{stderr}");
+    let r: serde_json::Value = serde_json::from_str(stdout.trim()).unwrap();
+    assert_eq!(r["mileage_km"].as_f64(), Some(m[8]));
+    // The grid is a line-mode start; a bad count names the flag.
+    let (ok, _, stderr) = run_wheelwear(&["optimize", "--line", "--grid", "3,0"]);
+    assert!(!ok);
+    assert!(
+        stderr.contains("--grid") && stderr.contains("`0`"),
+        "{stderr}"
+    );
 }
 
 #[test]

@@ -74,6 +74,28 @@ pub fn ascent_step(domain: &Rectangle, s: [f64; 2], grad: [f64; 2], step: f64) -
         .then(|| domain.project([s[0] + step * grad[0] / norm, s[1] + step * grad[1] / norm]))
 }
 
+/// A coarse `n[0]` × `n[1]` grid over E, edges included, s_x varying fastest (a
+/// count of 1 takes E's middle along that axis). Eq 11 is a local method: where M is
+/// flat within its sampling noise around a single start (the built-in line's M moves by
+/// ≈ 0.1 % per MN/m of s_x near the vehicle's 31 MN/m but by 20 % across E), the
+/// gradient leads nowhere, so the search starts from the grid's best point instead.
+pub fn coarse_grid(domain: &Rectangle, n: [usize; 2]) -> Vec<[f64; 2]> {
+    let axis = |lo: f64, hi: f64, n: usize| -> Vec<f64> {
+        match n {
+            0 => Vec::new(),
+            1 => vec![0.5 * (lo + hi)],
+            _ => (0..n)
+                .map(|i| lo + (hi - lo) * i as f64 / (n - 1) as f64)
+                .collect(),
+        }
+    };
+    let xs = axis(domain.sx_min_mn_per_m, domain.sx_max_mn_per_m, n[0]);
+    let ys = axis(domain.sy_min_mn_per_m, domain.sy_max_mn_per_m, n[1]);
+    ys.iter()
+        .flat_map(|&y| xs.iter().map(move |&x| [x, y]))
+        .collect()
+}
+
 /// Knobs of the gradient search.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -229,6 +251,29 @@ fn point(s: [f64; 2], m: f64, g: [f64; 2], step: f64) -> PathPoint {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_coarse_grid_spans_e_edges_included() {
+        let e = Rectangle::default();
+        let g = coarse_grid(&e, [3, 2]);
+        assert_eq!(
+            g,
+            vec![
+                [5.0, 1.0],
+                [32.5, 1.0],
+                [60.0, 1.0],
+                [5.0, 20.0],
+                [32.5, 20.0],
+                [60.0, 20.0]
+            ]
+        );
+        assert_eq!(coarse_grid(&e, [1, 1]), vec![[32.5, 10.5]]);
+        assert!(coarse_grid(&e, [0, 3]).is_empty());
+        assert!(
+            g.iter().all(|&p| e.project(p) == p),
+            "every point lies in E"
+        );
+    }
 
     #[test]
     fn gradient_ascent_finds_the_peak_of_a_concave_mileage_surface() {
