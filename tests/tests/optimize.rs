@@ -193,20 +193,21 @@ fn optimize_from_a_sweep_starts_at_its_best_point_and_reuses_its_samples() {
     assert!(stderr.contains("another scenario"), "{stderr}");
 }
 
+/// `optimize --line EXTRA.. --grid 0 --max-evaluations 1 --json`: one evaluation at the
+/// start point, no coarse grid before it.
+fn one_line_evaluation(extra: &[&str]) -> (bool, String, String) {
+    let mut args = vec!["optimize", "--line"];
+    args.extend_from_slice(extra);
+    args.extend(["--grid", "0", "--max-evaluations", "1", "--json"]);
+    run_wheelwear(&args)
+}
+
 #[test]
 fn optimize_line_mode_still_runs_eq11_on_the_line() {
     // One wear-to-exhaustion run on the built-in regional line, then the evaluation
     // budget ends the deterministic search: the CLI of `optimize --line` is unchanged.
     // `--grid 0`: no coarse grid first, eq 11 starts at the vehicle's stiffness.
-    let (ok, stdout, stderr) = run_wheelwear(&[
-        "optimize",
-        "--line",
-        "--grid",
-        "0",
-        "--max-evaluations",
-        "1",
-        "--json",
-    ]);
+    let (ok, stdout, stderr) = one_line_evaluation(&[]);
     assert!(ok, "{stderr}");
     let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
     assert_eq!(v["stop"], "evaluation_budget");
@@ -223,17 +224,7 @@ fn optimize_line_mode_still_runs_eq11_on_the_line() {
     );
     // The paper scenario's fast wear on the same line reaches ≈ 0.9 mm in its 375 km
     // steps: the search says its mileages may not be converged in the update length.
-    let (ok, _, stderr) = run_wheelwear(&[
-        "optimize",
-        "--line",
-        "--scenario",
-        "paper",
-        "--grid",
-        "0",
-        "--max-evaluations",
-        "1",
-        "--json",
-    ]);
+    let (ok, _, stderr) = one_line_evaluation(&["--scenario", "paper"]);
     assert!(ok, "{stderr}");
     assert!(
         stderr.contains("the first evaluation that did")
@@ -247,19 +238,7 @@ fn optimize_line_mode_still_runs_eq11_on_the_line() {
 fn optimize_line_over_seeds_evaluates_the_mean_of_the_seeds_runs() {
     // `--seeds 2`: each point's M is the mean of the line runs on irregularity seeds 3
     // and 4, the runs `simulate --line --seed 3 / 4` print.
-    let (ok, stdout, stderr) = run_wheelwear(&[
-        "optimize",
-        "--line",
-        "--seed",
-        "3",
-        "--seeds",
-        "2",
-        "--grid",
-        "0",
-        "--max-evaluations",
-        "1",
-        "--json",
-    ]);
+    let (ok, stdout, stderr) = one_line_evaluation(&["--seed", "3", "--seeds", "2"]);
     assert!(ok, "{stderr}");
     let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
     assert_eq!(v["seeds"], serde_json::json!([3, 4]));
